@@ -1,0 +1,10 @@
+#!/usr/bin/env bash
+# The main job for now: show the adapter and measure the smoke kernel (JSON on stdout).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+# Mesa prints a warning per adapter probe without a runtime dir on headless machines.
+if [ -z "${XDG_RUNTIME_DIR:-}" ]; then export XDG_RUNTIME_DIR="${TMPDIR:-/tmp}/lift-xdg-$(id -u)"; mkdir -p -m 700 "$XDG_RUNTIME_DIR"; fi
+bash scripts/setup.sh
+cargo build --release --locked --bin lift
+./target/release/lift info
+./target/release/lift bench quat

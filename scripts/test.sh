@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# The test command: installs the software adapter if needed, then runs every test in release mode.
+# Tests that need an adapter fail (not skip) when LIFT_REQUIRE_ADAPTER=1 (CI sets it).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+# Mesa prints a warning per adapter probe without a runtime dir on headless machines.
+if [ -z "${XDG_RUNTIME_DIR:-}" ]; then export XDG_RUNTIME_DIR="${TMPDIR:-/tmp}/lift-xdg-$(id -u)"; mkdir -p -m 700 "$XDG_RUNTIME_DIR"; fi
+bash scripts/setup.sh
+# `cargo test` also builds target/release/lift; build once, show the adapter, then test.
+cargo test --release --locked --no-run
+./target/release/lift info
+cargo test --release --locked -- --test-threads 2 "$@"

@@ -1,0 +1,68 @@
+//! Throughput measurements shared by `lift bench` (JSON) and the criterion benches in `benches/`.
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::gpu::{GpuContext, GpuError};
+use crate::sim::kernels::IntegrateQuat;
+
+/// One benchmark result, printed as JSON by `lift bench`.
+#[derive(Clone, Debug, Serialize)]
+pub struct BenchReport {
+    pub bench: String,
+    pub adapter: String,
+    pub adapter_type: String,
+    pub backend: String,
+    /// Problem size (elements, envs).
+    pub size: usize,
+    /// Work items per repetition (element updates).
+    pub items_per_rep: u64,
+    pub reps: usize,
+    pub seconds: f64,
+    pub items_per_second: f64,
+}
+
+/// Deterministic pseudo-random unit quaternions and rates for the benchmark and tests.
+pub fn sample_quats(n: usize, seed: u64) -> (Vec<[f32; 4]>, Vec<[f32; 4]>) {
+    let mut s = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+    let mut next = move || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        ((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    let mut quats = Vec::with_capacity(n);
+    let mut omegas = Vec::with_capacity(n);
+    for _ in 0..n {
+        let q = [next(), next(), next(), next()];
+        let norm = q.iter().map(|x| x * x).sum::<f64>().sqrt().max(1e-6);
+        quats.push(q.map(|x| (x / norm) as f32));
+        omegas.push([(next() * 10.0) as f32, (next() * 10.0) as f32, (next() * 10.0) as f32, 0.0]);
+    }
+    (quats, omegas)
+}
+
+/// Quaternion-integration smoke kernel: `n` quaternions, `steps` integration steps per dispatch,
+/// `reps` timed dispatches (after one warm-up). Items are quaternion updates.
+pub fn integrate_quat(ctx: &GpuContext, n: usize, steps: u32, reps: usize) -> Result<BenchReport, GpuError> {
+    let (quats, omegas) = sample_quats(n, 7);
+    let kernel = IntegrateQuat::new(ctx, &quats, &omegas)?;
+    kernel.set_params(ctx, steps, 0.002);
+    kernel.run(ctx, 1)?;
+    let t = Instant::now();
+    kernel.run(ctx, reps)?;
+    let seconds = t.elapsed().as_secs_f64();
+    let items_per_rep = n as u64 * steps as u64;
+    Ok(BenchReport {
+        bench: "integrate_quat".into(),
+        adapter: ctx.summary.name.clone(),
+        adapter_type: ctx.summary.device_type.clone(),
+        backend: ctx.summary.backend.clone(),
+        size: n,
+        items_per_rep,
+        reps,
+        seconds,
+        items_per_second: (items_per_rep * reps as u64) as f64 / seconds,
+    })
+}

@@ -1,0 +1,75 @@
+//! Command tree (clap derive). Each subcommand turns its flags into plain options and calls the
+//! library; output is human-readable text or, with `--json`, one JSON document on stdout.
+
+mod info;
+mod model;
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+
+use lift::gpu::{AdapterChoice, GpuContext};
+
+#[derive(Parser, Debug)]
+#[command(name = "lift", version, about = "GPU-compute engine for humanoid RL (LIFT pipeline) on wgpu")]
+pub struct Cli {
+    /// Adapter: auto (GPU if any, else the CPU software adapter), gpu, or cpu.
+    #[arg(long, global = true, env = "LIFT_ADAPTER", default_value = "auto")]
+    pub adapter: String,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Adapters found, the one chosen, its limits, and the burn backend training would use.
+    Info {
+        /// Machine-readable output.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Throughput benchmarks; each prints one JSON object.
+    #[command(subcommand)]
+    Bench(BenchCommand),
+    /// Robot models: inspect and evaluate the reference dynamics.
+    #[command(subcommand)]
+    Model(model::ModelCommand),
+}
+
+#[derive(Subcommand, Debug)]
+pub enum BenchCommand {
+    /// Batched body-frame quaternion integration (the smoke kernel).
+    Quat {
+        /// Number of quaternions.
+        #[arg(long, default_value_t = 1 << 20)]
+        n: usize,
+        /// Integration steps per dispatch.
+        #[arg(long, default_value_t = 10)]
+        steps: u32,
+        /// Timed dispatches.
+        #[arg(long, default_value_t = 20)]
+        reps: usize,
+    },
+}
+
+/// Parse the `--adapter` value and create the device.
+pub fn context(adapter: &str) -> Result<GpuContext> {
+    let choice: AdapterChoice = adapter.parse()?;
+    Ok(GpuContext::new(choice)?)
+}
+
+pub fn run() -> Result<()> {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Info { json } => info::run(&cli.adapter, json),
+        Command::Bench(BenchCommand::Quat { n, steps, reps }) => {
+            if n == 0 || reps == 0 || steps == 0 {
+                anyhow::bail!("--n, --steps and --reps must be positive");
+            }
+            let ctx = context(&cli.adapter)?;
+            let report = lift::bench::integrate_quat(&ctx, n, steps, reps).context("bench quat")?;
+            println!("{}", serde_json::to_string_pretty(&report)?);
+            Ok(())
+        }
+        Command::Model(cmd) => model::run(cmd),
+    }
+}

@@ -1,0 +1,156 @@
+//! Handing the process's wgpu device to burn, and the choice of burn backend for training.
+//!
+//! burn 0.22's tensors carry their device, so training code is written once against
+//! `burn::tensor::Device` and runs on whichever backend the device names: burn's wgpu backend on
+//! the very device our kernels use (a hardware GPU), or a burn CPU backend (flex or ndarray)
+//! when the adapter is a software rasterizer (see `docs/adapters.md` for the measurements).
+
+use std::fmt;
+use std::str::FromStr;
+
+use burn::tensor::{DType, Device, Tensor};
+use burn::tensor::wgpu::WgpuSetup;
+use serde::Serialize;
+
+use super::{GpuContext, GpuError};
+
+/// `--train-backend`: which burn backend trains the networks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum TrainBackendChoice {
+    /// wgpu on a hardware GPU, flex on a software adapter.
+    #[default]
+    Auto,
+    Wgpu,
+    Flex,
+    Ndarray,
+}
+
+impl FromStr for TrainBackendChoice {
+    type Err = GpuError;
+    fn from_str(s: &str) -> Result<Self, GpuError> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "auto" => Ok(Self::Auto),
+            "wgpu" => Ok(Self::Wgpu),
+            "flex" => Ok(Self::Flex),
+            "ndarray" => Ok(Self::Ndarray),
+            other => Err(GpuError::Burn(format!(
+                "--train-backend: unknown value `{other}` (expected auto, wgpu, flex or ndarray)"
+            ))),
+        }
+    }
+}
+
+/// The burn backend actually used.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TrainBackend {
+    /// burn's wgpu backend on the shared device (no host copies between sim and networks).
+    Wgpu,
+    /// burn's pure-Rust CPU backend `flex`.
+    Flex,
+    /// burn's `ndarray` CPU backend.
+    Ndarray,
+}
+
+impl fmt::Display for TrainBackend {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::Wgpu => "wgpu",
+            Self::Flex => "flex",
+            Self::Ndarray => "ndarray",
+        })
+    }
+}
+
+impl TrainBackend {
+    /// What `auto` resolves to for this context.
+    pub fn resolve(choice: TrainBackendChoice, ctx: &GpuContext) -> TrainBackend {
+        match choice {
+            TrainBackendChoice::Auto if ctx.is_software() => TrainBackend::Flex,
+            TrainBackendChoice::Auto | TrainBackendChoice::Wgpu => TrainBackend::Wgpu,
+            TrainBackendChoice::Flex => TrainBackend::Flex,
+            TrainBackendChoice::Ndarray => TrainBackend::Ndarray,
+        }
+    }
+
+    /// Whether networks live on the same device as the simulator's buffers.
+    pub fn shares_sim_device(self) -> bool {
+        self == TrainBackend::Wgpu
+    }
+}
+
+impl GpuContext {
+    /// burn's device for this context's wgpu device and queue (registered once per context).
+    pub fn burn_device(&self) -> Result<Device, GpuError> {
+        if let Some(d) = self.burn.get() {
+            return Ok(d.clone());
+        }
+        let setup = WgpuSetup {
+            instance: self.instance.clone(),
+            adapter: self.adapter.clone(),
+            device: self.device.clone(),
+            queue: self.queue.clone(),
+            backend: self.summary_backend(),
+        };
+        let device = Device::wgpu_options()
+            .setup(setup)
+            .init()
+            .map_err(|e| GpuError::Burn(format!("registering the shared wgpu device with burn: {e}")))?;
+        Ok(self.burn.get_or_init(|| device).clone())
+    }
+
+    fn summary_backend(&self) -> wgpu::Backend {
+        self.adapter.get_info().backend
+    }
+
+    /// The (non-autodiff) burn device for `backend`; call `.autodiff()` on it to train.
+    pub fn train_device(&self, backend: TrainBackend) -> Result<Device, GpuError> {
+        Ok(match backend {
+            TrainBackend::Wgpu => self.burn_device()?,
+            TrainBackend::Flex => Device::flex(),
+            // Deprecated in burn 0.22 in favour of flex; kept for the measured comparison.
+            #[allow(deprecated)]
+            TrainBackend::Ndarray => Device::ndarray(),
+        })
+    }
+}
+
+/// Run `f` with the wgpu buffer range that holds `tensor` (a contiguous f32 tensor on burn's
+/// wgpu backend): no host copy. burn's queued work is flushed first, so `f`'s own submits on the
+/// shared queue run after everything burn has scheduled so far; later burn work runs after them.
+/// The allocation stays pinned while `f` runs: `f` must submit what it records before returning.
+/// Call it on the thread that issues the burn operations (burn's flush is per thread).
+pub fn with_tensor_buffer<const D: usize, R>(
+    tensor: &Tensor<D>,
+    f: impl FnOnce(wgpu::BufferBinding<'_>) -> R,
+) -> Result<R, GpuError> {
+    use burn::backend::Cube;
+    use burn::cubecl::wgpu::{AutoCompiler, WgpuServer};
+    let cube = tensor
+        .clone()
+        .without_autodiff()
+        .try_into_primitive::<Cube>()
+        .map_err(|_| GpuError::Burn("tensor is not on a cubecl (wgpu) device".into()))?;
+    if cube.dtype != DType::F32 {
+        return Err(GpuError::Burn(format!("tensor dtype is {:?}, f32 needed", cube.dtype)));
+    }
+    if !cube.is_contiguous() {
+        return Err(GpuError::Burn("tensor is not contiguous".into()));
+    }
+    let resource = cube
+        .client
+        .get_resource::<WgpuServer<AutoCompiler>>(cube.handle.clone())
+        .map_err(|e| GpuError::Burn(format!("tensor buffer: {e:?}")))?;
+    cube.client.flush().map_err(|e| GpuError::Burn(format!("flushing burn's queue: {e:?}")))?;
+    let r = resource.resource();
+    let bytes = (cube.meta.shape().num_elements() * 4) as u64;
+    let out = f(wgpu::BufferBinding {
+        buffer: &r.buffer,
+        offset: r.offset,
+        size: std::num::NonZeroU64::new(bytes),
+    });
+    drop(resource);
+    drop(cube);
+    Ok(out)
+}

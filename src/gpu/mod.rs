@@ -1,0 +1,15 @@
+//! The process's one wgpu device (GPU or the software fallback adapter), typed buffers,
+//! compute-pipeline helpers, WGSL composition and the hand-over of the device to burn.
+//! Knows wgpu and nothing about robots.
+
+mod buffer;
+mod burn_device;
+mod context;
+mod kernel;
+pub mod layout;
+pub mod shader;
+
+pub use buffer::GpuBuffer;
+pub use burn_device::{TrainBackend, TrainBackendChoice, with_tensor_buffer};
+pub use context::{AdapterChoice, AdapterSummary, GpuContext, GpuError};
+pub use kernel::{Binding, ComputeKernel, validate_wgsl, workgroups_for};

@@ -1,0 +1,3 @@
+//! The batched simulator: GPU model and state buffers and the step kernels' host side.
+
+pub mod kernels;

@@ -1,0 +1,40 @@
+//! Adapter choice on this machine: the software adapter is found and reported for what it is.
+
+use lift::gpu::{AdapterChoice, GpuContext, GpuError};
+
+#[test]
+fn chosen_adapter_is_reported_and_runs_a_submit() {
+    let Some(ctx) = crate::gpu!() else { return };
+    println!("adapter: {}", ctx.describe());
+    assert!(!ctx.summary.name.is_empty());
+    assert!(ctx.adapters_seen.iter().any(|a| a.name == ctx.summary.name));
+    // An empty submit completes: the queue is alive.
+    ctx.queue.submit([]);
+    ctx.wait_idle().unwrap();
+}
+
+#[test]
+fn cpu_choice_gives_a_software_adapter_and_gpu_choice_errors_without_hardware() {
+    if crate::gpu!().is_none() {
+        return;
+    }
+    let cpu = GpuContext::new(AdapterChoice::Cpu).expect("software adapter");
+    assert!(cpu.is_software(), "{} is not a CPU adapter", cpu.describe());
+    let any_hw = cpu.adapters_seen.iter().any(|a| !a.software);
+    match GpuContext::new(AdapterChoice::Gpu) {
+        Ok(g) => assert!(any_hw && !g.is_software()),
+        Err(e) => {
+            assert!(!any_hw);
+            assert!(matches!(e, GpuError::NoHardwareAdapter(_)));
+            assert!(e.to_string().contains("no hardware GPU adapter was found"), "{e}");
+        }
+    }
+}
+
+#[test]
+fn adapter_choice_parses_and_rejects_with_the_flag_name() {
+    assert_eq!("CPU".parse::<AdapterChoice>().unwrap(), AdapterChoice::Cpu);
+    assert_eq!(" auto ".parse::<AdapterChoice>().unwrap(), AdapterChoice::Auto);
+    let e = "tpu".parse::<AdapterChoice>().unwrap_err().to_string();
+    assert!(e.contains("--adapter") && e.contains("tpu"), "{e}");
+}

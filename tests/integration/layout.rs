@@ -1,0 +1,144 @@
+//! CPU-only: every `.wgsl` under `shaders/` parses and validates with naga (includes resolved
+//! from disk), every Rust twin of a WGSL struct has the same size and field offsets, every struct
+//! bound as a uniform or storage buffer has a twin, and every kernel's host WORKGROUP_SIZE equals
+//! its shader's `@workgroup_size`.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use lift::gpu::layout::StructLayout;
+use lift::gpu::shader::compose_with;
+
+fn shader_root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("shaders")
+}
+
+fn wgsl_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            wgsl_files(&p, out);
+        } else if p.extension().is_some_and(|x| x == "wgsl") {
+            out.push(p);
+        }
+    }
+}
+
+fn rel(p: &Path) -> String {
+    p.strip_prefix(shader_root()).unwrap().to_string_lossy().replace('\\', "/")
+}
+
+fn compose_from_disk(path: &str) -> String {
+    let root = shader_root();
+    compose_with(path, &|p| std::fs::read_to_string(root.join(p)).ok())
+        .unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn parse(path: &str) -> naga::Module {
+    let src = compose_from_disk(path);
+    lift::gpu::validate_wgsl(path, &src).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Named structs of a module: name → (size, [(member, offset)]).
+fn structs(module: &naga::Module) -> HashMap<String, (u32, Vec<(String, u32)>)> {
+    let mut out = HashMap::new();
+    for (_, ty) in module.types.iter() {
+        if let (Some(name), naga::TypeInner::Struct { members, span }) = (&ty.name, &ty.inner) {
+            let fields = members.iter().map(|m| (m.name.clone().unwrap_or_default(), m.offset)).collect();
+            out.insert(name.clone(), (*span, fields));
+        }
+    }
+    out
+}
+
+fn all_modules() -> Vec<(String, naga::Module)> {
+    let mut files = Vec::new();
+    wgsl_files(&shader_root(), &mut files);
+    files.sort();
+    assert!(!files.is_empty(), "no shaders found under {}", shader_root().display());
+    files.iter().map(|f| (rel(f), parse(&rel(f)))).collect()
+}
+
+#[test]
+fn every_shader_validates_and_is_embedded() {
+    let modules = all_modules();
+    let embedded = lift::gpu::shader::all_paths();
+    for (path, _) in &modules {
+        assert!(embedded.contains(&path.as_str()), "{path} is not embedded in the binary (rebuild?)");
+    }
+}
+
+fn check_twin(rust: &StructLayout, wgsl: &(u32, Vec<(String, u32)>), shader: &str) {
+    let (size, fields) = wgsl;
+    assert_eq!(rust.size as u32, *size, "struct {} size: Rust {} vs WGSL {} ({shader})", rust.name, rust.size, size);
+    let rust_fields: Vec<(String, u32)> = rust.fields.iter().map(|(n, o)| (n.to_string(), *o as u32)).collect();
+    assert_eq!(
+        &rust_fields, fields,
+        "struct {} fields (name, offset): Rust {:?} vs WGSL {:?} ({shader})",
+        rust.name, rust_fields, fields
+    );
+}
+
+#[test]
+fn mirrored_structs_match_their_wgsl_twins() {
+    let modules = all_modules();
+    let twins = lift::mirrored_structs();
+    for rust in &twins {
+        let mut found = 0;
+        for (path, module) in &modules {
+            if let Some(w) = structs(module).get(rust.name) {
+                check_twin(rust, w, path);
+                found += 1;
+            }
+        }
+        assert!(found > 0, "Rust struct {} has no WGSL twin in any shader", rust.name);
+    }
+    // Every struct a kernel binds as a buffer must have a Rust twin.
+    for (path, module) in &modules {
+        for (_, var) in module.global_variables.iter() {
+            if !matches!(var.space, naga::AddressSpace::Uniform | naga::AddressSpace::Storage { .. }) {
+                continue;
+            }
+            let mut ty = &module.types[var.ty];
+            if let naga::TypeInner::Array { base, .. } = ty.inner {
+                ty = &module.types[base];
+            }
+            if let (Some(name), naga::TypeInner::Struct { .. }) = (&ty.name, &ty.inner) {
+                assert!(
+                    twins.iter().any(|t| t.name == name),
+                    "{path}: bound struct {name} has no Rust twin in lift::mirrored_structs()"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn workgroup_sizes_match_host_constants_and_every_kernel_is_registered() {
+    let modules: HashMap<String, naga::Module> = all_modules().into_iter().collect();
+    let kernels = lift::kernels();
+    for k in &kernels {
+        let module = modules.get(k.shader).unwrap_or_else(|| panic!("kernel shader {} not found", k.shader));
+        let ep = module
+            .entry_points
+            .iter()
+            .find(|e| e.name == k.entry)
+            .unwrap_or_else(|| panic!("{}: no entry point {}", k.shader, k.entry));
+        assert_eq!(
+            ep.workgroup_size, k.workgroup_size,
+            "{}::{}: WGSL @workgroup_size {:?} vs host WORKGROUP_SIZE {:?}",
+            k.shader, k.entry, ep.workgroup_size, k.workgroup_size
+        );
+    }
+    for (path, module) in &modules {
+        for ep in &module.entry_points {
+            if ep.stage == naga::ShaderStage::Compute {
+                assert!(
+                    kernels.iter().any(|k| k.shader == path && k.entry == ep.name),
+                    "{path}: compute entry point {} is not registered in lift::kernels()",
+                    ep.name
+                );
+            }
+        }
+    }
+}

@@ -1,0 +1,9 @@
+//! lift's integration tests: one binary, one module per behaviour.
+
+mod adapter;
+mod burn_share;
+mod layout;
+mod quat_kernel;
+mod robot_dynamics;
+mod robot_load;
+mod support;
