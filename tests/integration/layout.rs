@@ -51,20 +51,55 @@ fn structs(module: &naga::Module) -> HashMap<String, (u32, Vec<(String, u32)>)> 
     out
 }
 
-fn all_modules() -> Vec<(String, naga::Module)> {
+fn all_files() -> Vec<String> {
     let mut files = Vec::new();
     wgsl_files(&shader_root(), &mut files);
     files.sort();
     assert!(!files.is_empty(), "no shaders found under {}", shader_root().display());
-    files.iter().map(|f| (rel(f), parse(&rel(f)))).collect()
+    files.iter().map(|f| rel(f)).collect()
+}
+
+/// Files that include other files' code need the includer's bindings and constants: shared
+/// modules (`common/`) and include-only headers are validated as part of the kernels that
+/// include them. Every other file is a kernel and must validate on its own.
+fn is_module(path: &str) -> bool {
+    path.starts_with("common/") || path == "sim/model_sizes.wgsl"
+}
+
+fn all_modules() -> Vec<(String, naga::Module)> {
+    all_files().into_iter().filter(|p| !is_module(p)).map(|p| {
+        let m = parse(&p);
+        (p, m)
+    }).collect()
+}
+
+fn includes(path: &str, out: &mut Vec<String>) {
+    let text = std::fs::read_to_string(shader_root().join(path)).unwrap();
+    for line in text.lines() {
+        if let Some(inc) = line.trim().strip_prefix("//!include ") {
+            let inc = inc.trim().to_string();
+            if !out.contains(&inc) {
+                out.push(inc.clone());
+                includes(&inc, out);
+            }
+        }
+    }
 }
 
 #[test]
 fn every_shader_validates_and_is_embedded() {
     let modules = all_modules();
     let embedded = lift::gpu::shader::all_paths();
-    for (path, _) in &modules {
+    for path in all_files() {
         assert!(embedded.contains(&path.as_str()), "{path} is not embedded in the binary (rebuild?)");
+    }
+    // Every shared module is validated through at least one kernel that includes it.
+    let mut used = Vec::new();
+    for (path, _) in &modules {
+        includes(path, &mut used);
+    }
+    for path in all_files().into_iter().filter(|p| is_module(p)) {
+        assert!(used.contains(&path), "{path} is included by no kernel, so nothing validates it");
     }
 }
 

@@ -6,4 +6,5 @@ mod layout;
 mod quat_kernel;
 mod robot_dynamics;
 mod robot_load;
+mod sim_reference;
 mod support;

@@ -1,0 +1,150 @@
+//! `StepPhysics` (`shaders/sim/step_physics.wgsl`): one dispatch advances every env by one
+//! control step (`substeps` physics steps), entirely on the device.
+
+use bytemuck::{Pod, Zeroable};
+
+use crate::gpu::layout::KernelInfo;
+use crate::gpu::shader::{compose_with, raw};
+use crate::gpu::{Binding, ComputeKernel, GpuBuffer, GpuContext, GpuError, workgroups_for};
+use crate::gpu_struct;
+use crate::sim::config::SimConfig;
+use crate::sim::model::{ModelBuffers, ModelSizes};
+use crate::sim::state::SimState;
+use crate::sim::terrain::Terrain;
+
+/// Uniform parameters of the step kernel (twin of `SimParams`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct SimParams {
+    pub num_envs: u32,
+    pub substeps: u32,
+    pub solver_iterations: u32,
+    /// 0 plane, 1 heightfield.
+    pub terrain_kind: u32,
+    pub gravity: [f32; 4],
+    pub dt: f32,
+    pub timeconst: f32,
+    pub dampratio: f32,
+    pub impedance: f32,
+    pub hf_nx: u32,
+    pub hf_ny: u32,
+    pub hf_cell: f32,
+    pub max_speed: f32,
+    /// Heightfield origin x, y and base (plane) height z.
+    pub hf_origin: [f32; 4],
+}
+gpu_struct!(SimParams {
+    num_envs, substeps, solver_iterations, terrain_kind, gravity, dt, timeconst, dampratio, impedance,
+    hf_nx, hf_ny, hf_cell, max_speed, hf_origin
+});
+
+/// The fused physics-step kernel, with its bind group over one `SimState` (built once).
+pub struct StepPhysics {
+    kernel: ComputeKernel,
+    group: wgpu::BindGroup,
+    params: wgpu::Buffer,
+    _terrain: GpuBuffer<f32>,
+    num_envs: usize,
+    substeps: u32,
+}
+
+impl StepPhysics {
+    pub const WORKGROUP_SIZE: u32 = 64;
+    pub const SHADER: &'static str = "sim/step_physics.wgsl";
+    pub const ENTRY: &'static str = "step_physics";
+
+    pub fn info() -> KernelInfo {
+        KernelInfo { shader: Self::SHADER, entry: Self::ENTRY, workgroup_size: [Self::WORKGROUP_SIZE, 1, 1] }
+    }
+
+    /// The kernel's WGSL specialised to `sizes`.
+    pub fn source(sizes: &ModelSizes) -> Result<String, GpuError> {
+        let generated = sizes.wgsl();
+        compose_with(Self::SHADER, &|p| {
+            if p == "sim/model_sizes.wgsl" { Some(generated.clone()) } else { raw(p).map(str::to_string) }
+        })
+    }
+
+    pub fn new(
+        ctx: &GpuContext,
+        model: &ModelBuffers,
+        state: &SimState,
+        config: &SimConfig,
+        terrain: &Terrain,
+    ) -> Result<Self, GpuError> {
+        let source = Self::source(&model.sizes)?;
+        let kernel = ComputeKernel::from_source(
+            ctx,
+            Self::SHADER,
+            &source,
+            Self::ENTRY,
+            &[
+                Binding::Uniform,
+                Binding::ReadOnly,
+                Binding::ReadOnly,
+                Binding::ReadOnly,
+                Binding::ReadOnly,
+                Binding::ReadOnly,
+                Binding::ReadWrite,
+                Binding::ReadOnly,
+                Binding::ReadWrite,
+            ],
+        )?;
+        let (kind, nx, ny, cell, origin, samples) = terrain.gpu_fields();
+        let terrain_buf = GpuBuffer::from_slice(ctx, "terrain heights", &samples)?;
+        let p = SimParams {
+            num_envs: state.num_envs as u32,
+            // One physics step per dispatch, `config.substeps` dispatches per control step in the
+            // same pass (see docs/contact.md: lavapipe produced NaNs with the in-kernel substep
+            // loop and friction-loss rows; the per-dispatch split is exact and costs one state
+            // reload per physics step).
+            substeps: 1,
+            solver_iterations: config.solver_iterations,
+            terrain_kind: kind,
+            gravity: [config.gravity[0] as f32, config.gravity[1] as f32, config.gravity[2] as f32, 0.0],
+            dt: config.dt as f32,
+            timeconst: config.timeconst as f32,
+            dampratio: config.dampratio as f32,
+            impedance: config.impedance as f32,
+            hf_nx: nx,
+            hf_ny: ny,
+            hf_cell: cell,
+            max_speed: config.max_speed as f32,
+            hf_origin: [origin[0], origin[1], origin[2], 0.0],
+        };
+        let params = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("sim params"),
+            size: size_of::<SimParams>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        ctx.queue.write_buffer(&params, 0, bytemuck::bytes_of(&p));
+        let group = kernel.bind_group(
+            ctx,
+            &[
+                &params,
+                model.bodies.raw(),
+                model.dofs.raw(),
+                model.contacts.raw(),
+                terrain_buf.raw(),
+                state.env_params.raw(),
+                state.state.raw(),
+                state.ctrl.raw(),
+                state.aux.raw(),
+            ],
+        )?;
+        Ok(Self { kernel, group, params, _terrain: terrain_buf, num_envs: state.num_envs, substeps: config.substeps })
+    }
+
+    /// Record one control step (`substeps` physics steps) for all envs.
+    pub fn encode(&self, pass: &mut wgpu::ComputePass<'_>) {
+        for _ in 0..self.substeps {
+            self.kernel.dispatch(pass, &self.group, workgroups_for(self.num_envs, Self::WORKGROUP_SIZE));
+        }
+    }
+
+    /// The uniform buffer (tasks may rewrite it, e.g. to change substeps).
+    pub fn params_buffer(&self) -> &wgpu::Buffer {
+        &self.params
+    }
+}
