@@ -21,6 +21,9 @@ pub struct BenchReport {
     pub reps: usize,
     pub seconds: f64,
     pub items_per_second: f64,
+    /// For simulator benches: physics steps (substeps × env-steps) per second.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub physics_steps_per_second: Option<f64>,
 }
 
 /// Deterministic pseudo-random unit quaternions and rates for the benchmark and tests.
@@ -64,5 +67,46 @@ pub fn integrate_quat(ctx: &GpuContext, n: usize, steps: u32, reps: usize) -> Re
         reps,
         seconds,
         items_per_second: (items_per_rep * reps as u64) as f64 / seconds,
+        physics_steps_per_second: None,
+    })
+}
+
+/// Simulator throughput: `num_envs` envs of `robot` standing at its first keyframe with PD
+/// targets there, stepped `steps` control steps (after a warm-up), one submit per
+/// `steps_per_submit` control steps. Items are env-steps (control steps × envs).
+pub fn sim(
+    ctx: &GpuContext,
+    robot: &crate::robot::RobotModel,
+    config: &crate::sim::SimConfig,
+    num_envs: usize,
+    steps: usize,
+) -> Result<BenchReport, crate::sim::SimError> {
+    use crate::sim::{Simulator, Terrain};
+    let sim = Simulator::new(ctx, robot.clone(), config.clone(), Terrain::default(), num_envs)?;
+    let q = robot.keyframes.first().map(|k| k.q.clone()).unwrap_or_else(|| robot.zero_q());
+    sim.reset_all_to(ctx, &q)?;
+    sim.step(ctx, 2);
+    ctx.wait_idle()?;
+    let t = Instant::now();
+    let chunk = 10;
+    let mut done = 0;
+    while done < steps {
+        let k = chunk.min(steps - done);
+        sim.step(ctx, k);
+        done += k;
+    }
+    ctx.wait_idle()?;
+    let seconds = t.elapsed().as_secs_f64();
+    Ok(BenchReport {
+        bench: format!("sim/{}", robot.name),
+        adapter: ctx.summary.name.clone(),
+        adapter_type: ctx.summary.device_type.clone(),
+        backend: ctx.summary.backend.clone(),
+        size: num_envs,
+        items_per_rep: num_envs as u64,
+        reps: steps,
+        seconds,
+        items_per_second: (num_envs * steps) as f64 / seconds,
+        physics_steps_per_second: Some((num_envs * steps) as f64 * config.substeps as f64 / seconds),
     })
 }

@@ -1,9 +1,10 @@
 // StepPhysics: advance every env by `substeps` physics steps of `dt` (one control step) in one
 // dispatch. Invocation `env` simulates env `env` entirely in private memory: forward kinematics,
-// RNEA bias, CRBA + tree-sparse LTDL, PD actuation with implicit joint damping, and a
-// velocity-level soft-constraint solver (projected Gauss-Seidel over contact normal + 2 tangent
-// rows with an elliptic Coulomb cone, joint friction-loss rows and joint-limit rows, MuJoCo-style
-// reference accelerations and regularization), then semi-implicit Euler. docs/contact.md.
+// RNEA bias, CRBA + tree-sparse LTDL, PD actuation with implicit joint damping and smooth
+// friction loss, and a velocity-level soft-constraint solver (projected Gauss-Seidel on the
+// Delassus matrix J M^-1 J^T of contact normal + 2 tangent rows with an elliptic Coulomb cone and
+// of violated joint-limit rows, MuJoCo-style reference accelerations and regularization), then
+// semi-implicit Euler. docs/contact.md.
 // Bindings (group 0):
 //   0 params     uniform SimParams
 //   1 bodies     storage read  array<BodyParams>     the model, shared by all envs
@@ -38,6 +39,11 @@ struct SimParams {
     max_speed: f32,
     // heightfield origin (x, y of sample [0, 0]), plane / base height (z)
     hf_origin: vec4<f32>,
+    // impedance of the friction (tangent) rows
+    friction_impedance: f32,
+    _pad0: f32,
+    _pad1: f32,
+    _pad2: f32,
 }
 
 @group(0) @binding(0) var<uniform> params: SimParams;
@@ -69,27 +75,28 @@ const A_CFORCE: u32 = 1u + NV + NU;
 const A_LAMBDA: u32 = 1u + NV + NU + 3u * NC;
 
 const TERRAIN_PLANE: u32 = 0u;
-const ROW_NORMAL: u32 = 0u;
-const ROW_TANGENT: u32 = 1u;
-const ROW_FRICTIONLOSS: u32 = 2u;
-const ROW_LIMIT: u32 = 3u;
+// Velocity scale of the smooth friction-loss law (rad/s or m/s).
+const FRICTION_VEL: f32 = 0.05;
 
 var<private> env_id: u32;
 var<private> q_prev: array<f32, NQ>;
 var<private> v_prev: array<f32, NV>;
 var<private> vstar: array<f32, NV>;
 var<private> act_force: array<f32, NU_A>;
-// Solver rows: dense Jacobian row (NV), M^-1 J^T (NV), target velocity, diagonal, impulse.
+var<private> damp_coef: array<f32, NU_A>;
+// Solver rows (active contacts: normal + 2 tangents; violated joint limits): dense Jacobian
+// row, z = L^-T J^T (so that A = J M^-1 J^T = Z^T D^-1 Z), target velocity, impulse.
 var<private> row_j: array<f32, ROWS * NV>;
-var<private> row_y: array<f32, ROWS * NV>;
-var<private> row_kind: array<u32, ROWS>;
+var<private> row_z: array<f32, ROWS * NV>;
+var<private> row_a: array<f32, ROWS * ROWS>;
+var<private> row_b: array<f32, ROWS>;
 var<private> row_target: array<f32, ROWS>;
-var<private> row_diag: array<f32, ROWS>;
 var<private> row_reg: array<f32, ROWS>;
-var<private> row_bound: array<f32, ROWS>;
 var<private> row_lambda: array<f32, ROWS>;
-var<private> contact_active: array<bool, NC_A>;
+// Per contact: first solver row (NONE when inactive), frame (normal, t1, t2), warm impulses.
+var<private> contact_row: array<u32, NC_A>;
 var<private> contact_frame: array<mat3x3<f32>, NC_A>;
+var<private> contact_lambda: array<vec3<f32>, NC_A>;
 
 fn ep(slot: u32) -> f32 {
     return env_params[slot * params.num_envs + env_id];
@@ -145,7 +152,7 @@ fn point_jacobian_row(r: u32, b: u32, pw: vec3<f32>, d: vec3<f32>) {
     }
 }
 
-fn row_dot_j(r: u32, x: ptr<private, array<f32, NV>>) -> f32 {
+fn row_dot(r: u32, x: ptr<private, array<f32, NV>>) -> f32 {
     var s = 0.0;
     for (var k = 0u; k < NV; k++) {
         s += row_j[r * NV + k] * (*x)[k];
@@ -153,20 +160,31 @@ fn row_dot_j(r: u32, x: ptr<private, array<f32, NV>>) -> f32 {
     return s;
 }
 
-// row_y[r] = M^-1 row_j[r]^T, row_diag[r] = row_j[r] . row_y[r].
+// row_z[r] = L^-T row_j[r]^T (the first half of ltdl_solve).
 fn finish_row(r: u32) {
     for (var k = 0u; k < NV; k++) {
         solve_buf[k] = row_j[r * NV + k];
     }
-    ltdl_solve();
-    var d = 0.0;
-    for (var k = 0u; k < NV; k++) {
-        row_y[r * NV + k] = solve_buf[k];
-        d += row_j[r * NV + k] * solve_buf[k];
+    for (var t = 0u; t < NV; t++) {
+        let i = NV - 1u - t;
+        var j = dof_parent(i);
+        while (j != NONE) {
+            solve_buf[j] -= mm[i * NV + j] * solve_buf[i];
+            j = dof_parent(j);
+        }
     }
-    row_diag[r] = d;
-    let imp = params.impedance;
-    row_reg[r] = (1.0 - imp) / imp * d;
+    for (var k = 0u; k < NV; k++) {
+        row_z[r * NV + k] = solve_buf[k];
+    }
+}
+
+// Residual of row r: (A lambda + b)_r + R_r lambda_r.
+fn residual(r: u32, nrows: u32) -> f32 {
+    var w = row_b[r] + row_reg[r] * row_lambda[r];
+    for (var s2 = 0u; s2 < nrows; s2++) {
+        w += row_a[r * ROWS + s2] * row_lambda[s2];
+    }
+    return w;
 }
 
 fn unit_row(r: u32, dof: u32, sign: f32) {
@@ -198,13 +216,18 @@ fn substep() -> bool {
     forward_kinematics();
     rnea_bias(g);
     crba();
-    // Armature and implicitly integrated joint damping enter the mass matrix (MuJoCo's Euler).
+    // Armature, joint damping and friction loss enter the mass matrix implicitly (MuJoCo's Euler
+    // integrates damping implicitly): (M + dt C) dv = dt (f - C v). Friction loss is a smooth
+    // Coulomb law, C_fl = frictionloss / (|qd| + FRICTION_VEL), frozen over the step.
     for (var k = 0u; k < NU; k++) {
         let d = dofs[k].v_index;
-        mm[d * NV + d] += dofs[k].armature * ep(P_ARMATURE + k) + dt * dofs[k].damping * ep(P_DAMPING + k);
+        let c = dofs[k].damping * ep(P_DAMPING + k)
+            + dofs[k].frictionloss * ep(P_FRICTIONLOSS + k) / (abs(qvel[d]) + FRICTION_VEL);
+        damp_coef[k] = c;
+        mm[d * NV + d] += dofs[k].armature * ep(P_ARMATURE + k) + dt * c;
     }
     ltdl_factor();
-    // Smooth forces: PD actuation clamped to the torque limit, minus bias.
+    // Smooth forces: PD actuation clamped to the torque limit, passive forces, minus bias.
     for (var i = 0u; i < NV; i++) { solve_buf[i] = -bias[i]; }
     for (var k = 0u; k < NU; k++) {
         let dp = dofs[k];
@@ -213,7 +236,7 @@ fn substep() -> bool {
         let q_target = ctrl[k * params.num_envs + env_id];
         let u = clamp(dp.kp * ep(P_KP + k) * (q_target - qv) - dp.kd * ep(P_KD + k) * qd, -dp.torque_limit, dp.torque_limit);
         act_force[k] = u;
-        solve_buf[dp.v_index] += u;
+        solve_buf[dp.v_index] += u - damp_coef[k] * qd;
     }
     ltdl_solve();
     for (var i = 0u; i < NV; i++) { vstar[i] = qvel[i] + dt * solve_buf[i]; }
@@ -224,128 +247,119 @@ fn substep() -> bool {
     let kb = 2.0 / (imp * tc);
     let kk = 1.0 / (imp * tc * tc * params.dampratio * params.dampratio);
     let mu = ep(P_FRICTION);
+    var nrows = 0u;
     for (var c = 0u; c < NC; c++) {
         let b = contacts[c].body;
         let pw = xw_pos[b] + xw_rot[b] * contacts[c].pos.xyz;
         let th = terrain_height(pw.x, pw.y);
         let n = th.xyz;
         let dist = (pw.z - th.w) * n.z - contacts[c].pos.w;
-        let r0 = 3u * c;
         if (dist >= 0.0) {
-            contact_active[c] = false;
-            for (var k = 0u; k < 3u; k++) {
-                row_kind[r0 + k] = ROW_NORMAL + min(k, 1u);
-                row_lambda[r0 + k] = 0.0;
-            }
+            contact_row[c] = NONE;
+            contact_lambda[c] = vec3<f32>(0.0);
             continue;
         }
-        contact_active[c] = true;
+        contact_row[c] = nrows;
         let t1 = normalize(cross(vec3<f32>(0.0, 1.0, 0.0), n));
         let t2 = cross(n, t1);
         contact_frame[c] = mat3x3<f32>(n, t1, t2);
         for (var k = 0u; k < 3u; k++) {
-            let r = r0 + k;
+            let r = nrows + k;
             point_jacobian_row(r, b, pw, contact_frame[c][k]);
             finish_row(r);
-            let vrel = row_dot_j(r, &qvel);
+            let vrel = row_dot(r, &qvel);
             if (k == 0u) {
-                row_kind[r] = ROW_NORMAL;
                 row_target[r] = vrel + dt * (-kb * vrel - kk * dist);
             } else {
-                row_kind[r] = ROW_TANGENT;
                 row_target[r] = vrel + dt * (-kb * vrel);
             }
+            row_lambda[r] = contact_lambda[c][k];
         }
+        nrows += 3u;
     }
-    var nrows = 3u * NC;
+    let ncontact_rows = nrows;
     for (var k = 0u; k < NU; k++) {
         let dp = dofs[k];
-        let fl = dp.frictionloss * ep(P_FRICTIONLOSS + k);
-        if (fl > 0.0) {
+        if (dp.limited == 0u) {
+            continue;
+        }
+        let qv = qpos[dp.q_index];
+        var dist = 0.0;
+        var sign = 0.0;
+        if (qv < dp.lower) {
+            dist = qv - dp.lower;
+            sign = 1.0;
+        } else if (qv > dp.upper) {
+            dist = dp.upper - qv;
+            sign = -1.0;
+        }
+        if (sign != 0.0) {
             let r = nrows;
-            unit_row(r, dp.v_index, 1.0);
+            unit_row(r, dp.v_index, sign);
             finish_row(r);
-            let vrel = qvel[dp.v_index];
-            row_kind[r] = ROW_FRICTIONLOSS;
-            row_target[r] = vrel + dt * (-kb * vrel);
-            row_bound[r] = fl * dt;
+            let vrel = sign * qvel[dp.v_index];
+            row_target[r] = vrel + dt * (-kb * vrel - kk * dist);
             row_lambda[r] = 0.0;
             nrows += 1u;
         }
-        if (dp.limited != 0u) {
-            let qv = qpos[dp.q_index];
-            var dist = 0.0;
-            var sign = 0.0;
-            if (qv < dp.lower) {
-                dist = qv - dp.lower;
-                sign = 1.0;
-            } else if (qv > dp.upper) {
-                dist = dp.upper - qv;
-                sign = -1.0;
-            }
-            if (sign != 0.0) {
-                let r = nrows;
-                unit_row(r, dp.v_index, sign);
-                finish_row(r);
-                let vrel = sign * qvel[dp.v_index];
-                row_kind[r] = ROW_LIMIT;
-                row_target[r] = vrel + dt * (-kb * vrel - kk * dist);
-                row_lambda[r] = 0.0;
-                nrows += 1u;
-            }
-        }
     }
-
-    // Projected Gauss-Seidel in velocity form: v = v* + sum_r y_r lambda_r.
-    for (var i = 0u; i < NV; i++) { qvel[i] = vstar[i]; }
-    // Warm start: contact impulses carry over from the previous substep (zero when inactive).
+    // Delassus matrix A = Z^T D^-1 Z, regularization R = (1 - d) / d diag(A), b = J v* - target.
     for (var r = 0u; r < nrows; r++) {
-        if (row_lambda[r] != 0.0) {
-            for (var i = 0u; i < NV; i++) { qvel[i] += row_y[r * NV + i] * row_lambda[r]; }
+        for (var s2 = r; s2 < nrows; s2++) {
+            var a = 0.0;
+            for (var k = 0u; k < NV; k++) {
+                a += row_z[r * NV + k] * row_z[s2 * NV + k] / mm[k * NV + k];
+            }
+            row_a[r * ROWS + s2] = a;
+            row_a[s2 * ROWS + r] = a;
         }
+        var d = imp;
+        if (r < ncontact_rows && r % 3u != 0u) {
+            d = params.friction_impedance;
+        }
+        row_reg[r] = (1.0 - d) / d * row_a[r * ROWS + r];
+        row_b[r] = row_dot(r, &vstar) - row_target[r];
     }
+    // Projected Gauss-Seidel on (A + R) lambda + b = 0, warm-started contact impulses:
+    // contacts as blocks (normal, then both tangents projected on |lambda_t| <= mu lambda_n),
+    // then the limit rows (lambda >= 0).
     for (var it = 0u; it < params.solver_iterations; it++) {
         for (var c = 0u; c < NC; c++) {
-            if (!contact_active[c]) {
+            let r0 = contact_row[c];
+            if (r0 == NONE) {
                 continue;
             }
-            let r0 = 3u * c;
-            // normal
-            let wn = row_dot_j(r0, &qvel) - row_target[r0] + row_reg[r0] * row_lambda[r0];
-            let ln = max(0.0, row_lambda[r0] - wn / (row_diag[r0] + row_reg[r0]));
-            let dn = ln - row_lambda[r0];
+            let ln = max(0.0, row_lambda[r0] - residual(r0, nrows) / (row_a[r0 * ROWS + r0] + row_reg[r0]));
             row_lambda[r0] = ln;
-            for (var i = 0u; i < NV; i++) { qvel[i] += row_y[r0 * NV + i] * dn; }
-            // tangents, then projection onto the friction disk |lambda_t| <= mu lambda_n
             var lt = vec2<f32>(0.0);
             for (var k = 1u; k < 3u; k++) {
                 let r = r0 + k;
-                let w = row_dot_j(r, &qvel) - row_target[r] + row_reg[r] * row_lambda[r];
-                lt[k - 1u] = row_lambda[r] - w / (row_diag[r] + row_reg[r]);
+                lt[k - 1u] = row_lambda[r] - residual(r, nrows) / (row_a[r * ROWS + r] + row_reg[r]);
             }
             let lim = mu * ln;
             let mag = length(lt);
             if (mag > lim) {
                 lt = lt * (lim / max(mag, 1e-20));
             }
-            for (var k = 1u; k < 3u; k++) {
-                let r = r0 + k;
-                let d = lt[k - 1u] - row_lambda[r];
-                row_lambda[r] = lt[k - 1u];
-                for (var i = 0u; i < NV; i++) { qvel[i] += row_y[r * NV + i] * d; }
-            }
+            row_lambda[r0 + 1u] = lt.x;
+            row_lambda[r0 + 2u] = lt.y;
         }
-        for (var r = 3u * NC; r < nrows; r++) {
-            let w = row_dot_j(r, &qvel) - row_target[r] + row_reg[r] * row_lambda[r];
-            var l = row_lambda[r] - w / (row_diag[r] + row_reg[r]);
-            if (row_kind[r] == ROW_FRICTIONLOSS) {
-                l = clamp(l, -row_bound[r], row_bound[r]);
-            } else {
-                l = max(l, 0.0);
-            }
-            let d = l - row_lambda[r];
-            row_lambda[r] = l;
-            for (var i = 0u; i < NV; i++) { qvel[i] += row_y[r * NV + i] * d; }
+        for (var r = ncontact_rows; r < nrows; r++) {
+            row_lambda[r] = max(0.0, row_lambda[r] - residual(r, nrows) / (row_a[r * ROWS + r] + row_reg[r]));
+        }
+    }
+    // v = v* + M^-1 J^T lambda.
+    for (var i = 0u; i < NV; i++) { solve_buf[i] = 0.0; }
+    for (var r = 0u; r < nrows; r++) {
+        let l = row_lambda[r];
+        for (var i = 0u; i < NV; i++) { solve_buf[i] += row_j[r * NV + i] * l; }
+    }
+    ltdl_solve();
+    for (var i = 0u; i < NV; i++) { qvel[i] = vstar[i] + solve_buf[i]; }
+    for (var c = 0u; c < NC; c++) {
+        let r0 = contact_row[c];
+        if (r0 != NONE) {
+            contact_lambda[c] = vec3<f32>(row_lambda[r0], row_lambda[r0 + 1u], row_lambda[r0 + 2u]);
         }
     }
 
@@ -399,7 +413,10 @@ fn step_physics(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     b_mass[0] += ep(P_ADDED_MASS);
     init_dof_parents();
-    for (var r = 0u; r < 3u * NC; r++) { row_lambda[r] = aux[aux_idx(A_LAMBDA + r)]; }
+    for (var c = 0u; c < NC; c++) {
+        contact_row[c] = NONE;
+        contact_lambda[c] = vec3<f32>(aux[aux_idx(A_LAMBDA + 3u * c)], aux[aux_idx(A_LAMBDA + 3u * c + 1u)], aux[aux_idx(A_LAMBDA + 3u * c + 2u)]);
+    }
     var ok = true;
     for (var s = 0u; s < params.substeps; s++) {
         if (!substep()) {
@@ -413,13 +430,12 @@ fn step_physics(@builtin(global_invocation_id) gid: vec3<u32>) {
     let dt = params.dt;
     for (var c = 0u; c < NC; c++) {
         var f = vec3<f32>(0.0);
-        if (contact_active[c]) {
-            let fr = contact_frame[c];
-            f = (fr[0] * row_lambda[3u * c] + fr[1] * row_lambda[3u * c + 1u] + fr[2] * row_lambda[3u * c + 2u]) / dt;
+        if (contact_row[c] != NONE) {
+            f = contact_frame[c] * contact_lambda[c] / dt;
         }
         for (var k = 0u; k < 3u; k++) {
             aux[aux_idx(A_CFORCE + 3u * c + k)] = f[k];
-            aux[aux_idx(A_LAMBDA + 3u * c + k)] = select(0.0, row_lambda[3u * c + k], contact_active[c]);
+            aux[aux_idx(A_LAMBDA + 3u * c + k)] = contact_lambda[c][k];
         }
     }
     if (!ok) {

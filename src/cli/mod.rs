@@ -3,6 +3,7 @@
 
 mod info;
 mod model;
+mod sim;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
@@ -33,6 +34,9 @@ pub enum Command {
     /// Robot models: inspect and evaluate the reference dynamics.
     #[command(subcommand)]
     Model(model::ModelCommand),
+    /// The batched GPU simulator.
+    #[command(subcommand)]
+    Sim(sim::SimCommand),
 }
 
 #[derive(Subcommand, Debug)]
@@ -48,6 +52,17 @@ pub enum BenchCommand {
         /// Timed dispatches.
         #[arg(long, default_value_t = 20)]
         reps: usize,
+    },
+    /// Simulator env-steps/s and physics-steps/s for a robot at several env counts.
+    Sim {
+        /// Built-in robot or sidecar path.
+        robot: String,
+        /// Comma-separated env counts.
+        #[arg(long, default_value = "1,64,1024,4096,8192", value_delimiter = ',')]
+        envs: Vec<usize>,
+        /// Timed control steps per env count.
+        #[arg(long, default_value_t = 50)]
+        steps: usize,
     },
 }
 
@@ -70,6 +85,23 @@ pub fn run() -> Result<()> {
             println!("{}", serde_json::to_string_pretty(&report)?);
             Ok(())
         }
+        Command::Bench(BenchCommand::Sim { robot, envs, steps }) => {
+            let model = lift::robot::RobotModel::load(&robot)?;
+            let ctx = context(&cli.adapter)?;
+            let config = lift::sim::SimConfig::default();
+            let mut reports = Vec::new();
+            for n in envs {
+                if n == 0 || steps == 0 {
+                    anyhow::bail!("--envs and --steps must be positive");
+                }
+                let r = lift::bench::sim(&ctx, &model, &config, n, steps).with_context(|| format!("bench sim at {n} envs"))?;
+                eprintln!("{n:>6} envs: {:>12.0} env-steps/s", r.items_per_second);
+                reports.push(r);
+            }
+            println!("{}", serde_json::to_string_pretty(&reports)?);
+            Ok(())
+        }
         Command::Model(cmd) => model::run(cmd),
+        Command::Sim(cmd) => sim::run(&cli.adapter, cmd),
     }
 }

@@ -20,6 +20,9 @@ pub struct SimConfig {
     pub dampratio: f64,
     /// Constraint impedance d ∈ (0, 1), MuJoCo `solimp[1]` (default: 0.95).
     pub impedance: f64,
+    /// Impedance of the friction rows (default: 0.99). Friction creeps at about
+    /// `(1−d)/d · g sinθ / b` on a slope θ; 0.99 keeps that under 1 mm/s below the friction angle.
+    pub friction_impedance: f64,
     /// Floor friction coefficient when an env does not randomize it (default: 0.6).
     pub friction: f64,
     /// |v| beyond which an env is flagged and frozen (default: 100 m/s or rad/s).
@@ -36,6 +39,7 @@ impl Default for SimConfig {
             timeconst: 0.02,
             dampratio: 1.0,
             impedance: 0.95,
+            friction_impedance: 0.99,
             friction: 0.6,
             max_speed: 100.0,
         }
@@ -62,6 +66,9 @@ impl SimConfig {
         }
         if !(self.impedance > 0.0 && self.impedance < 1.0) {
             return Err(format!("sim.impedance must be in (0, 1), got {}", self.impedance));
+        }
+        if !(self.friction_impedance > 0.0 && self.friction_impedance < 1.0) {
+            return Err(format!("sim.friction_impedance must be in (0, 1), got {}", self.friction_impedance));
         }
         if !(self.friction >= 0.0 && self.friction.is_finite()) {
             return Err(format!("sim.friction must be >= 0, got {}", self.friction));

@@ -93,9 +93,9 @@ impl ModelSizes {
     pub fn of(model: &RobotModel) -> Self {
         Self { nb: model.bodies.len(), nq: model.nq, nv: model.nv, nu: model.nu(), nc: model.contacts.len() }
     }
-    /// Solver rows: 3 per contact, one friction-loss and one limit row per actuated joint.
+    /// Solver rows: 3 per contact, one limit row per actuated joint.
     pub fn rows(&self) -> usize {
-        (3 * self.nc + 2 * self.nu).max(1)
+        (3 * self.nc + self.nu).max(1)
     }
     /// f32 slots of per-env randomized parameters (see [`EnvParam`](super::EnvParam)).
     pub fn nparam(&self) -> usize {

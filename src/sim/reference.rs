@@ -32,33 +32,8 @@ pub struct ReferenceSim {
     pub failed: bool,
 }
 
-#[derive(Clone, Copy, PartialEq)]
-enum RowKind {
-    FrictionLoss,
-    Limit,
-}
-
-struct DofRow {
-    kind: RowKind,
-    dof: usize,
-    sign: f64,
-    y: Vec<f64>,
-    diag: f64,
-    reg: f64,
-    target: f64,
-    bound: f64,
-    lambda: f64,
-}
-
-struct ContactRows {
-    active: bool,
-    frame: [DVec3; 3],
-    j: [Vec<f64>; 3],
-    y: [Vec<f64>; 3],
-    diag: [f64; 3],
-    reg: [f64; 3],
-    target: [f64; 3],
-}
+/// Velocity scale of the smooth friction-loss law (rad/s or m/s), as the kernel's FRICTION_VEL.
+pub const FRICTION_VEL: f64 = 0.05;
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
@@ -120,10 +95,14 @@ impl ReferenceSim {
         let gravity = DVec3::from_array(cfg.gravity);
         let (q_prev, v_prev) = (self.q.clone(), self.v.clone());
         let mut m = mass_matrix(model, &self.q);
+        // Armature, damping and smooth friction loss, implicitly: (M + dt C) dv = dt (f - C v).
+        let mut damp = vec![0.0; model.nu()];
         for (k, &b) in model.actuated.iter().enumerate() {
             let d = model.bodies[b].v_index;
             let a = &model.actuators[k];
-            let x = m.get(d, d) + a.armature * p.armature_scale[k] + dt * a.damping * p.damping_scale[k];
+            damp[k] = a.damping * p.damping_scale[k]
+                + a.frictionloss * p.frictionloss_scale[k] / (self.v[d].abs() + FRICTION_VEL);
+            let x = m.get(d, d) + a.armature * p.armature_scale[k] + dt * damp[k];
             m.set(d, d, x);
         }
         let chol = m.cholesky().expect("mass matrix is positive definite");
@@ -136,7 +115,7 @@ impl ReferenceSim {
             let u = (a.kp * p.kp_scale[k] * (self.ctrl[k] - qv) - a.kd * p.kd_scale[k] * qd)
                 .clamp(-a.torque_limit, a.torque_limit);
             self.actuator_force[k] = u;
-            f[body.v_index] += u;
+            f[body.v_index] += u - damp[k] * qd;
         }
         let acc = solve(&f);
         let vstar: Vec<f64> = self.v.iter().zip(&acc).map(|(v, a)| v + dt * a).collect();
@@ -144,113 +123,68 @@ impl ReferenceSim {
         let imp = cfg.impedance;
         let (kb, kk) = cfg.solref_gains();
         let mu = p.friction;
-        let reg_of = |diag: f64| (1.0 - imp) / imp * diag;
-        // Contact rows.
+        // Rows: active contacts (normal, t1, t2), then violated joint limits.
         let kin = forward_kinematics(model, &self.q, None);
-        let mut contacts = Vec::with_capacity(model.contacts.len());
+        let mut rows_j: Vec<Vec<f64>> = Vec::new();
+        let mut target: Vec<f64> = Vec::new();
+        let mut lambda: Vec<f64> = Vec::new();
+        let mut contact_row: Vec<Option<(usize, [DVec3; 3])>> = Vec::new();
         for (c, cp) in model.contacts.iter().enumerate() {
             let pl = DVec3::from_array(cp.pos);
             let pw = kin.point_position(cp.body, pl);
             let (h, n) = self.terrain.height_normal(pw.x, pw.y);
             let dist = (pw.z - h) * n.z - cp.radius;
             if dist >= 0.0 {
-                for k in 0..3 {
-                    self.lambda[3 * c + k] = 0.0;
-                }
-                contacts.push(None);
+                self.lambda[3 * c..3 * c + 3].fill(0.0);
+                contact_row.push(None);
                 continue;
             }
             let t1 = DVec3::Y.cross(n).normalize();
-            let t2 = n.cross(t1);
-            let frame = [n, t1, t2];
+            let frame = [n, t1, n.cross(t1)];
+            contact_row.push(Some((rows_j.len(), frame)));
             let jac = point_jacobian(model, &self.q, cp.body, pl);
-            let mut rows = ContactRows {
-                active: true,
-                frame,
-                j: Default::default(),
-                y: Default::default(),
-                diag: [0.0; 3],
-                reg: [0.0; 3],
-                target: [0.0; 3],
-            };
-            for k in 0..3 {
-                let d = frame[k];
+            for (k, d) in frame.iter().enumerate() {
                 let j: Vec<f64> = (0..nv).map(|i| d.x * jac[0][i] + d.y * jac[1][i] + d.z * jac[2][i]).collect();
-                let y = solve(&j);
-                let diag = dot(&j, &y);
                 let vrel = dot(&j, &self.v);
-                rows.target[k] =
-                    if k == 0 { vrel + dt * (-kb * vrel - kk * dist) } else { vrel + dt * (-kb * vrel) };
-                rows.diag[k] = diag;
-                rows.reg[k] = reg_of(diag);
-                rows.j[k] = j;
-                rows.y[k] = y;
+                target.push(if k == 0 { vrel + dt * (-kb * vrel - kk * dist) } else { vrel + dt * (-kb * vrel) });
+                lambda.push(self.lambda[3 * c + k]);
+                rows_j.push(j);
             }
-            contacts.push(Some(rows));
         }
-        // Joint friction-loss and limit rows, in actuator order.
-        let mut dof_rows: Vec<DofRow> = Vec::new();
-        for (k, &b) in model.actuated.iter().enumerate() {
+        let ncontact_rows = rows_j.len();
+        for &b in &model.actuated {
             let body = &model.bodies[b];
-            let a = &model.actuators[k];
-            let d = body.v_index;
-            let mut unit = |kind: RowKind, sign: f64, target_of: &dyn Fn(f64) -> f64, bound: f64| {
-                let mut e = vec![0.0; nv];
-                e[d] = sign;
-                let y = solve(&e);
-                let diag = sign * y[d];
-                let vrel = sign * self.v[d];
-                dof_rows.push(DofRow {
-                    kind,
-                    dof: d,
-                    sign,
-                    y,
-                    diag,
-                    reg: reg_of(diag),
-                    target: target_of(vrel),
-                    bound,
-                    lambda: 0.0,
-                });
-            };
-            let fl = a.frictionloss * p.frictionloss_scale[k];
-            if fl > 0.0 {
-                unit(RowKind::FrictionLoss, 1.0, &|vr| vr + dt * (-kb * vr), fl * dt);
-            }
-            if let (JointKind::Revolute | JointKind::Prismatic, Some((lo, hi))) = (body.joint, body.limit) {
-                let qv = self.q[body.q_index];
-                if qv < lo {
-                    let dist = qv - lo;
-                    unit(RowKind::Limit, 1.0, &|vr| vr + dt * (-kb * vr - kk * dist), 0.0);
-                } else if qv > hi {
-                    let dist = hi - qv;
-                    unit(RowKind::Limit, -1.0, &|vr| vr + dt * (-kb * vr - kk * dist), 0.0);
-                }
-            }
+            let Some((lo, hi)) = body.limit else { continue };
+            let qv = self.q[body.q_index];
+            let (dist, sign) = if qv < lo { (qv - lo, 1.0) } else if qv > hi { (hi - qv, -1.0) } else { continue };
+            let mut j = vec![0.0; nv];
+            j[body.v_index] = sign;
+            let vrel = sign * self.v[body.v_index];
+            target.push(vrel + dt * (-kb * vrel - kk * dist));
+            lambda.push(0.0);
+            rows_j.push(j);
         }
-        // Projected Gauss–Seidel in velocity form, warm-started contact impulses.
-        let mut vel = vstar.clone();
-        for (c, rows) in contacts.iter().enumerate() {
-            if let Some(r) = rows {
-                for k in 0..3 {
-                    let l = self.lambda[3 * c + k];
-                    if l != 0.0 {
-                        axpy(&mut vel, l, &r.y[k]);
-                    }
-                }
-            }
-        }
+        let nrows = rows_j.len();
+        // Delassus matrix, regularization, offsets.
+        let y: Vec<Vec<f64>> = rows_j.iter().map(|j| solve(j)).collect();
+        let a: Vec<Vec<f64>> = (0..nrows).map(|r| (0..nrows).map(|s| dot(&rows_j[s], &y[r])).collect()).collect();
+        let reg: Vec<f64> = (0..nrows)
+            .map(|r| {
+                let d = if r < ncontact_rows && r % 3 != 0 { cfg.friction_impedance } else { imp };
+                (1.0 - d) / d * a[r][r]
+            })
+            .collect();
+        let bvec: Vec<f64> = (0..nrows).map(|r| dot(&rows_j[r], &vstar) - target[r]).collect();
+        let residual = |r: usize, l: &[f64]| bvec[r] + reg[r] * l[r] + dot(&a[r], l);
         for _ in 0..cfg.solver_iterations {
-            for (c, rows) in contacts.iter().enumerate() {
-                let Some(r) = rows else { continue };
-                let i0 = 3 * c;
-                let wn = dot(&r.j[0], &vel) - r.target[0] + r.reg[0] * self.lambda[i0];
-                let ln = (self.lambda[i0] - wn / (r.diag[0] + r.reg[0])).max(0.0);
-                axpy(&mut vel, ln - self.lambda[i0], &r.y[0]);
-                self.lambda[i0] = ln;
+            for row in contact_row.iter().flatten() {
+                let r0 = row.0;
+                let ln = (lambda[r0] - residual(r0, &lambda) / (a[r0][r0] + reg[r0])).max(0.0);
+                lambda[r0] = ln;
                 let mut lt = [0.0; 2];
                 for k in 1..3 {
-                    let w = dot(&r.j[k], &vel) - r.target[k] + r.reg[k] * self.lambda[i0 + k];
-                    lt[k - 1] = self.lambda[i0 + k] - w / (r.diag[k] + r.reg[k]);
+                    let r = r0 + k;
+                    lt[k - 1] = lambda[r] - residual(r, &lambda) / (a[r][r] + reg[r]);
                 }
                 let lim = mu * ln;
                 let mag = (lt[0] * lt[0] + lt[1] * lt[1]).sqrt();
@@ -258,28 +192,26 @@ impl ReferenceSim {
                     let s = lim / mag.max(1e-20);
                     lt = [lt[0] * s, lt[1] * s];
                 }
-                for k in 1..3 {
-                    axpy(&mut vel, lt[k - 1] - self.lambda[i0 + k], &r.y[k]);
-                    self.lambda[i0 + k] = lt[k - 1];
-                }
+                lambda[r0 + 1] = lt[0];
+                lambda[r0 + 2] = lt[1];
             }
-            for row in dof_rows.iter_mut() {
-                let w = row.sign * vel[row.dof] - row.target + row.reg * row.lambda;
-                let mut l = row.lambda - w / (row.diag + row.reg);
-                l = match row.kind {
-                    RowKind::FrictionLoss => l.clamp(-row.bound, row.bound),
-                    RowKind::Limit => l.max(0.0),
-                };
-                axpy(&mut vel, l - row.lambda, &row.y);
-                row.lambda = l;
+            for r in ncontact_rows..nrows {
+                lambda[r] = (lambda[r] - residual(r, &lambda) / (a[r][r] + reg[r])).max(0.0);
             }
         }
-        for (c, rows) in contacts.iter().enumerate() {
-            self.contact_force[c] = match rows {
-                Some(r) if r.active => {
-                    (r.frame[0] * self.lambda[3 * c] + r.frame[1] * self.lambda[3 * c + 1] + r.frame[2] * self.lambda[3 * c + 2]) / dt
+        let mut jt_lambda = vec![0.0; nv];
+        for (j, l) in rows_j.iter().zip(&lambda) {
+            axpy(&mut jt_lambda, *l, j);
+        }
+        let dv = solve(&jt_lambda);
+        let vel: Vec<f64> = vstar.iter().zip(&dv).map(|(a, b)| a + b).collect();
+        for (c, row) in contact_row.iter().enumerate() {
+            self.contact_force[c] = match row {
+                Some((r0, frame)) => {
+                    self.lambda[3 * c..3 * c + 3].copy_from_slice(&lambda[*r0..*r0 + 3]);
+                    (frame[0] * lambda[*r0] + frame[1] * lambda[r0 + 1] + frame[2] * lambda[r0 + 2]) / dt
                 }
-                _ => DVec3::ZERO,
+                None => DVec3::ZERO,
             };
         }
         // Semi-implicit Euler.

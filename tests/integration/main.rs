@@ -6,5 +6,6 @@ mod layout;
 mod quat_kernel;
 mod robot_dynamics;
 mod robot_load;
+mod sim_physics;
 mod sim_reference;
 mod support;

@@ -32,10 +32,15 @@ pub struct SimParams {
     pub max_speed: f32,
     /// Heightfield origin x, y and base (plane) height z.
     pub hf_origin: [f32; 4],
+    /// Impedance of the friction (tangent) rows.
+    pub friction_impedance: f32,
+    pub _pad0: f32,
+    pub _pad1: f32,
+    pub _pad2: f32,
 }
 gpu_struct!(SimParams {
     num_envs, substeps, solver_iterations, terrain_kind, gravity, dt, timeconst, dampratio, impedance,
-    hf_nx, hf_ny, hf_cell, max_speed, hf_origin
+    hf_nx, hf_ny, hf_cell, max_speed, hf_origin, friction_impedance, _pad0, _pad1, _pad2
 });
 
 /// The fused physics-step kernel, with its bind group over one `SimState` (built once).
@@ -111,6 +116,10 @@ impl StepPhysics {
             hf_cell: cell,
             max_speed: config.max_speed as f32,
             hf_origin: [origin[0], origin[1], origin[2], 0.0],
+            friction_impedance: config.friction_impedance as f32,
+            _pad0: 0.0,
+            _pad1: 0.0,
+            _pad2: 0.0,
         };
         let params = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("sim params"),
