@@ -12,7 +12,7 @@ pub struct SimConfig {
     pub substeps: u32,
     /// World gravity (m/s²) (default: (0, 0, −9.81)).
     pub gravity: [f64; 3],
-    /// Projected Gauss–Seidel sweeps per physics step (default: 30).
+    /// Projected Gauss–Seidel sweeps per physics step (default: 10).
     pub solver_iterations: u32,
     /// Constraint time constant (s), MuJoCo `solref[0]` (default: 0.02; at least 2·dt is used).
     pub timeconst: f64,
@@ -35,7 +35,7 @@ impl Default for SimConfig {
             dt: 0.002,
             substeps: 10,
             gravity: [0.0, 0.0, -9.81],
-            solver_iterations: 30,
+            solver_iterations: 10,
             timeconst: 0.02,
             dampratio: 1.0,
             impedance: 0.95,

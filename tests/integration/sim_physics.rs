@@ -212,3 +212,35 @@ fn same_inputs_give_bitwise_identical_results() {
     assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()), "runs differ");
     let _ = DVec3::ZERO;
 }
+
+#[test]
+fn a_million_random_action_steps_keep_every_value_finite() {
+    let Some(ctx) = crate::gpu!() else { return };
+    let model = RobotModel::load("t1_12dof").unwrap();
+    let n = 1024;
+    let steps = 1_000_000usize.div_ceil(n); // 977 control steps of 1024 envs
+    let sim = Simulator::new(ctx, model.clone(), SimConfig::default(), Terrain::default(), n).unwrap();
+    let home = model.keyframe("home").unwrap().q.clone();
+    sim.reset_all_to(ctx, &home).unwrap();
+    let qi = model.actuated_q_indices();
+    let mut rng = Rng::new(77);
+    let t = std::time::Instant::now();
+    for _ in 0..steps {
+        let targets: Vec<Vec<f64>> =
+            (0..n).map(|_| qi.iter().map(|&i| home[i] + rng.uniform(-1.0, 1.0)).collect()).collect();
+        sim.state.write_ctrl(ctx, &targets).unwrap();
+        sim.step(ctx, 1);
+    }
+    let (q, v) = sim.state.read_all(ctx).unwrap();
+    let outs = sim.state.read_outputs(ctx).unwrap();
+    let flagged = outs.iter().filter(|o| o.status != 0.0).count();
+    let finite = q.iter().chain(&v).flatten().all(|x| x.is_finite())
+        && outs.iter().all(|o| o.qacc.iter().chain(&o.actuator_force).all(|x| x.is_finite())
+            && o.contact_force.iter().flatten().all(|x| x.is_finite()));
+    println!(
+        "{} env-steps with random actions in {:.1} s: {flagged} of {n} envs flagged (frozen at their last finite state)",
+        steps * n,
+        t.elapsed().as_secs_f64()
+    );
+    assert!(finite, "a non-finite value escaped into the state or outputs");
+}
