@@ -321,8 +321,8 @@ fn ltdl_factor() {
     }
 }
 
-// solve_buf <- M^-1 solve_buf, using the factors left in mm by ltdl_factor().
-fn ltdl_solve() {
+// solve_buf <- L^-T solve_buf (the first half of ltdl_solve), factors from ltdl_factor().
+fn ltdl_solve_lt() {
     for (var t = 0u; t < NV; t++) {
         let i = NV - 1u - t;
         var j = dof_parent(i);
@@ -331,6 +331,11 @@ fn ltdl_solve() {
             j = dof_parent(j);
         }
     }
+}
+
+// solve_buf <- M^-1 solve_buf, using the factors left in mm by ltdl_factor().
+fn ltdl_solve() {
+    ltdl_solve_lt();
     for (var i = 0u; i < NV; i++) {
         solve_buf[i] /= mm[i * NV + i];
     }

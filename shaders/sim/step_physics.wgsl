@@ -165,14 +165,7 @@ fn finish_row(r: u32) {
     for (var k = 0u; k < NV; k++) {
         solve_buf[k] = row_j[r * NV + k];
     }
-    for (var t = 0u; t < NV; t++) {
-        let i = NV - 1u - t;
-        var j = dof_parent(i);
-        while (j != NONE) {
-            solve_buf[j] -= mm[i * NV + j] * solve_buf[i];
-            j = dof_parent(j);
-        }
-    }
+    ltdl_solve_lt();
     for (var k = 0u; k < NV; k++) {
         row_z[r * NV + k] = solve_buf[k];
     }

@@ -77,14 +77,21 @@ pub fn run(adapter: &str, json: bool) -> Result<()> {
     println!("  max storage buffer binding  {} bytes", info.limits.max_storage_buffer_binding_size);
     println!("  max buffer size             {} bytes", info.limits.max_buffer_size);
     println!("  storage buffers per stage   {}", info.limits.max_storage_buffers_per_shader_stage);
-    println!("  workgroup size x / invocations  {} / {}", info.limits.max_compute_workgroup_size_x, info.limits.max_compute_invocations_per_workgroup);
+    println!(
+        "  workgroup size x / invocations  {} / {}",
+        info.limits.max_compute_workgroup_size_x, info.limits.max_compute_invocations_per_workgroup
+    );
     println!("  workgroups per dimension    {}", info.limits.max_compute_workgroups_per_dimension);
     println!("  workgroup storage           {} bytes", info.limits.max_compute_workgroup_storage_size);
     println!("features: {}", info.features.join(", "));
     println!(
         "training backend: burn {}{}",
         info.train_backend,
-        if info.train_backend_shares_device { " (shares this device)" } else { " (CPU; sim data is copied once per batch)" }
+        if info.train_backend_shares_device {
+            " (shares this device)"
+        } else {
+            " (CPU; sim data is copied once per batch)"
+        }
     );
     Ok(())
 }

@@ -94,7 +94,8 @@ pub fn run() -> Result<()> {
                 if n == 0 || steps == 0 {
                     anyhow::bail!("--envs and --steps must be positive");
                 }
-                let r = lift::bench::sim(&ctx, &model, &config, n, steps).with_context(|| format!("bench sim at {n} envs"))?;
+                let r = lift::bench::sim(&ctx, &model, &config, n, steps)
+                    .with_context(|| format!("bench sim at {n} envs"))?;
                 eprintln!("{n:>6} envs: {:>12.0} env-steps/s", r.items_per_second);
                 reports.push(r);
             }

@@ -7,9 +7,7 @@ use clap::Subcommand;
 use glam::{DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 
-use lift::robot::dynamics::{
-    bias_forces, forward_dynamics, forward_kinematics, mass_matrix_with_armature,
-};
+use lift::robot::dynamics::{bias_forces, forward_dynamics, forward_kinematics, mass_matrix_with_armature};
 use lift::robot::spatial::quat_to_wxyz;
 use lift::robot::{GRAVITY, RobotModel, Shape};
 
@@ -113,7 +111,8 @@ fn inspect(robot: &str, json: bool) -> Result<()> {
             KeyframeInfo {
                 name: k.name.clone(),
                 base_height: base,
-                base_height_over_lowest_contact: (lowest.is_finite()).then(|| kin.world_from_body[0].trans.z - lowest),
+                base_height_over_lowest_contact: (lowest.is_finite())
+                    .then(|| kin.world_from_body[0].trans.z - lowest),
             }
         })
         .collect();
@@ -140,8 +139,14 @@ fn inspect(robot: &str, json: bool) -> Result<()> {
         return Ok(());
     }
     println!("{} ({})", out.name, out.source);
-    println!("total mass {:.4} kg, nq {}, nv {}, actuated {}, {} base", out.total_mass, out.nq, out.nv, out.nu,
-        if out.floating_base { "floating" } else { "fixed" });
+    println!(
+        "total mass {:.4} kg, nq {}, nv {}, actuated {}, {} base",
+        out.total_mass,
+        out.nq,
+        out.nv,
+        out.nu,
+        if out.floating_base { "floating" } else { "fixed" }
+    );
     println!("bodies:");
     for b in &out.bodies {
         let lim = b.limit.map(|(l, h)| format!(" [{l:.3}, {h:.3}]")).unwrap_or_default();
@@ -216,7 +221,8 @@ fn dynamics(robot: &str, states: &PathBuf) -> Result<()> {
     let model = RobotModel::load(robot)?;
     let file = states.display().to_string();
     let text = std::fs::read_to_string(states).with_context(|| format!("{file}: cannot read"))?;
-    let states: Vec<State> = serde_json::from_str(&text).with_context(|| format!("{file}: not a JSON array of {{q, v, tau?}}"))?;
+    let states: Vec<State> =
+        serde_json::from_str(&text).with_context(|| format!("{file}: not a JSON array of {{q, v, tau?}}"))?;
     let mut out = Vec::with_capacity(states.len());
     for (i, s) in states.iter().enumerate() {
         if s.q.len() != model.nq {

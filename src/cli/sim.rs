@@ -62,7 +62,11 @@ fn numbers(v: &serde_json::Value, file: &str, field: &str, len: usize) -> Result
         bail!("{file}: {field} has {} numbers, {len} expected", arr.len());
     }
     arr.iter()
-        .map(|x| x.as_f64().filter(|x| x.is_finite()).with_context(|| format!("{file}: {field} holds a non-number")))
+        .map(|x| {
+            x.as_f64()
+                .filter(|x| x.is_finite())
+                .with_context(|| format!("{file}: {field} holds a non-number"))
+        })
         .collect()
 }
 
@@ -70,11 +74,13 @@ fn numbers(v: &serde_json::Value, file: &str, field: &str, len: usize) -> Result
 fn write_atomic(path: &Path, body: &[u8]) -> Result<()> {
     let tmp = path.with_extension("jsonl.tmp");
     {
-        let mut f = std::fs::File::create(&tmp).with_context(|| format!("--out {}: cannot create", tmp.display()))?;
+        let mut f =
+            std::fs::File::create(&tmp).with_context(|| format!("--out {}: cannot create", tmp.display()))?;
         f.write_all(body)?;
         f.sync_all()?;
     }
-    std::fs::rename(&tmp, path).with_context(|| format!("--out {}: cannot rename into place", path.display()))?;
+    std::fs::rename(&tmp, path)
+        .with_context(|| format!("--out {}: cannot rename into place", path.display()))?;
     Ok(())
 }
 

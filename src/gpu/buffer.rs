@@ -24,9 +24,8 @@ impl<T: Pod> std::fmt::Debug for GpuBuffer<T> {
     }
 }
 
-const USAGE: wgpu::BufferUsages = wgpu::BufferUsages::STORAGE
-    .union(wgpu::BufferUsages::COPY_SRC)
-    .union(wgpu::BufferUsages::COPY_DST);
+const USAGE: wgpu::BufferUsages =
+    wgpu::BufferUsages::STORAGE.union(wgpu::BufferUsages::COPY_SRC).union(wgpu::BufferUsages::COPY_DST);
 
 impl<T: Pod> GpuBuffer<T> {
     /// A zero-filled buffer of `len` elements.
@@ -156,9 +155,7 @@ pub(crate) fn read_buffer<T: Pod>(
     });
     ctx.wait_idle()?;
     let err = |what: String| GpuError::Readback { label: label.to_string(), what };
-    rx.recv()
-        .map_err(|e| err(e.to_string()))?
-        .map_err(|e| err(e.to_string()))?;
+    rx.recv().map_err(|e| err(e.to_string()))?.map_err(|e| err(e.to_string()))?;
     let view = staging.slice(..).get_mapped_range().map_err(|e| err(e.to_string()))?;
     let out = bytemuck::pod_collect_to_vec::<u8, T>(&view);
     drop(view);

@@ -8,8 +8,8 @@
 use std::fmt;
 use std::str::FromStr;
 
-use burn::tensor::{DType, Device, Tensor};
 use burn::tensor::wgpu::WgpuSetup;
+use burn::tensor::{DType, Device, Tensor};
 use serde::Serialize;
 
 use super::{GpuContext, GpuError};

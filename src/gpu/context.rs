@@ -214,9 +214,9 @@ impl GpuContext {
             AdapterChoice::Gpu => best_hw.ok_or_else(|| GpuError::NoHardwareAdapter(seen()))?,
             AdapterChoice::Cpu => match best_sw {
                 Some(a) => a,
-                None => software_fallback(&instance)
-                    .await
-                    .ok_or_else(|| GpuError::NoSoftwareAdapter(seen()))?,
+                None => {
+                    software_fallback(&instance).await.ok_or_else(|| GpuError::NoSoftwareAdapter(seen()))?
+                }
             },
             AdapterChoice::Auto => match best_hw.or(best_sw) {
                 Some(a) => a,

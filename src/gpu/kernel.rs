@@ -98,11 +98,7 @@ impl ComputeKernel {
         if buffers.len() != self.bindings.len() {
             return Err(GpuError::Shader {
                 file: self.name.clone(),
-                what: format!(
-                    "bind group needs {} buffers, got {}",
-                    self.bindings.len(),
-                    buffers.len()
-                ),
+                what: format!("bind group needs {} buffers, got {}", self.bindings.len(), buffers.len()),
             });
         }
         let entries: Vec<wgpu::BindGroupEntry> = buffers
@@ -132,7 +128,10 @@ impl ComputeKernel {
         let entries: Vec<wgpu::BindGroupEntry> = ranges
             .iter()
             .enumerate()
-            .map(|(i, r)| wgpu::BindGroupEntry { binding: i as u32, resource: wgpu::BindingResource::Buffer(r.clone()) })
+            .map(|(i, r)| wgpu::BindGroupEntry {
+                binding: i as u32,
+                resource: wgpu::BindingResource::Buffer(r.clone()),
+            })
             .collect();
         Ok(ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some(&self.name),

@@ -113,9 +113,7 @@ pub fn joint_pose(model: &RobotModel, b: usize, q: &[f64]) -> Pose {
         JointKind::Revolute | JointKind::Continuous => {
             body.joint_origin.compose(&Pose::new(axis_angle(body.axis, q[qi]), DVec3::ZERO))
         }
-        JointKind::Prismatic => {
-            body.joint_origin.compose(&Pose::new(DMat3::IDENTITY, body.axis * q[qi]))
-        }
+        JointKind::Prismatic => body.joint_origin.compose(&Pose::new(DMat3::IDENTITY, body.axis * q[qi])),
     }
 }
 
@@ -277,7 +275,13 @@ pub fn mass_matrix_with_armature(model: &RobotModel, q: &[f64]) -> DenseMatrix {
 }
 
 /// Forward dynamics `q̈ = (M + armature)⁻¹ (τ − C − G)` by Cholesky. `None` if M is not SPD.
-pub fn forward_dynamics(model: &RobotModel, q: &[f64], v: &[f64], tau: &[f64], gravity: DVec3) -> Option<Vec<f64>> {
+pub fn forward_dynamics(
+    model: &RobotModel,
+    q: &[f64],
+    v: &[f64],
+    tau: &[f64],
+    gravity: DVec3,
+) -> Option<Vec<f64>> {
     let m = mass_matrix_with_armature(model, q);
     let bias = bias_forces(model, q, v, gravity);
     let rhs: Vec<f64> = tau.iter().zip(&bias).map(|(t, b)| t - b).collect();

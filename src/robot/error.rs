@@ -23,7 +23,9 @@ pub enum ModelError {
     RootCount { file: String, count: usize, links: String },
     #[error("{file}: joint `{joint}` has a zero axis")]
     ZeroAxis { file: String, joint: String },
-    #[error("{file}: joint `{joint}` has unsupported type `{kind}` (supported: revolute, continuous, prismatic, fixed)")]
+    #[error(
+        "{file}: joint `{joint}` has unsupported type `{kind}` (supported: revolute, continuous, prismatic, fixed)"
+    )]
     UnsupportedJoint { file: String, joint: String, kind: String },
     #[error("{file}: joint `{joint}` has invalid limits lower {lower} > upper {upper}")]
     BadLimits { file: String, joint: String, lower: f64, upper: f64 },

@@ -36,12 +36,22 @@ impl JointKind {
 #[serde(tag = "type", rename_all = "lowercase")]
 pub enum Shape {
     /// Full side lengths (URDF convention), not half-sizes.
-    Box { size: [f64; 3] },
+    Box {
+        size: [f64; 3],
+    },
     /// Axis along the local z axis.
-    Cylinder { radius: f64, length: f64 },
+    Cylinder {
+        radius: f64,
+        length: f64,
+    },
     /// Axis along the local z axis; `length` excludes the caps.
-    Capsule { radius: f64, length: f64 },
-    Sphere { radius: f64 },
+    Capsule {
+        radius: f64,
+        length: f64,
+    },
+    Sphere {
+        radius: f64,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize)]

@@ -142,7 +142,8 @@ impl RobotModel {
     /// Load a sidecar `.toml` and the URDF it names, from disk.
     pub fn load_sidecar_file(path: &Path) -> Result<RobotModel, ModelError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io { file: file.clone(), source })?;
+        let text =
+            std::fs::read_to_string(path).map_err(|source| ModelError::Io { file: file.clone(), source })?;
         let sidecar = parse_sidecar(&file, &text)?;
         let urdf_path = path.parent().unwrap_or(Path::new(".")).join(&sidecar.urdf);
         let urdf_file = urdf_path.display().to_string();
@@ -209,14 +210,12 @@ pub fn apply_sidecar(
             }
         }
         for name in &g.joints {
-            let k = sidecar
-                .actuated_joints
-                .iter()
-                .position(|j| j == name)
-                .ok_or_else(|| match model.joint_index(name) {
+            let k = sidecar.actuated_joints.iter().position(|j| j == name).ok_or_else(|| {
+                match model.joint_index(name) {
                     Some(_) => err(format!("{field}.joints"), format!("`{name}` is not in actuated_joints")),
                     None => unknown_joint(&format!("{field}.joints"), name),
-                })?;
+                }
+            })?;
             if actuators[k].is_some() {
                 return Err(err(format!("{field}.joints"), format!("`{name}` is in two groups")));
             }
@@ -263,10 +262,18 @@ pub fn apply_sidecar(
     for (i, c) in sidecar.contacts.iter().enumerate() {
         let f = link_frame(format!("contact[{i}].link"), &c.link)?;
         if !(c.radius >= 0.0 && c.radius.is_finite()) || c.pos.iter().any(|x| !x.is_finite()) {
-            return Err(err(format!("contact[{i}]"), "position and radius must be finite, radius >= 0".into()));
+            return Err(err(
+                format!("contact[{i}]"),
+                "position and radius must be finite, radius >= 0".into(),
+            ));
         }
         let p = f.pose.transform_point(DVec3::from_array(c.pos));
-        contacts.push(ContactPoint { name: c.name.clone(), body: f.body, pos: p.to_array(), radius: c.radius });
+        contacts.push(ContactPoint {
+            name: c.name.clone(),
+            body: f.body,
+            pos: p.to_array(),
+            radius: c.radius,
+        });
     }
     model.contacts = contacts;
     for (i, s) in sidecar.sites.iter().enumerate() {
@@ -285,7 +292,9 @@ pub fn apply_sidecar(
         }
         let mut q = model.zero_q();
         if model.floating() {
-            let p = k.base_pos.ok_or_else(|| err(format!("{field}.base_pos"), "required for a floating base".into()))?;
+            let p = k
+                .base_pos
+                .ok_or_else(|| err(format!("{field}.base_pos"), "required for a floating base".into()))?;
             let quat = k.base_quat.unwrap_or([1.0, 0.0, 0.0, 0.0]);
             let n = quat.iter().map(|x| x * x).sum::<f64>().sqrt();
             if !(n > 1e-9) {

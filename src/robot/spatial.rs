@@ -28,9 +28,8 @@ impl Pose {
 
     /// URDF `<origin xyz rpy>`: rotation `Rz(yaw) Ry(pitch) Rx(roll)` (fixed-axis roll, pitch, yaw).
     pub fn from_xyz_rpy(xyz: [f64; 3], rpy: [f64; 3]) -> Self {
-        let rot = DMat3::from_rotation_z(rpy[2])
-            * DMat3::from_rotation_y(rpy[1])
-            * DMat3::from_rotation_x(rpy[0]);
+        let rot =
+            DMat3::from_rotation_z(rpy[2]) * DMat3::from_rotation_y(rpy[1]) * DMat3::from_rotation_x(rpy[0]);
         Self { rot, trans: DVec3::from_array(xyz) }
     }
 
@@ -97,17 +96,11 @@ impl Motion {
     }
     /// Motion cross product `self ×ₘ m`.
     pub fn cross_motion(self, m: Motion) -> Motion {
-        Motion {
-            ang: self.ang.cross(m.ang),
-            lin: self.ang.cross(m.lin) + self.lin.cross(m.ang),
-        }
+        Motion { ang: self.ang.cross(m.ang), lin: self.ang.cross(m.lin) + self.lin.cross(m.ang) }
     }
     /// Force cross product `self ×* f`.
     pub fn cross_force(self, f: Force) -> Force {
-        Force {
-            ang: self.ang.cross(f.ang) + self.lin.cross(f.lin),
-            lin: self.ang.cross(f.lin),
-        }
+        Force { ang: self.ang.cross(f.ang) + self.lin.cross(f.lin), lin: self.ang.cross(f.lin) }
     }
     /// Power pairing `m · f`.
     pub fn dot(self, f: Force) -> f64 {
@@ -170,10 +163,7 @@ impl RigidInertia {
     /// `I · m` for a motion vector in this frame.
     pub fn mul_motion(&self, m: Motion) -> Force {
         let h = self.com * self.mass;
-        Force {
-            ang: self.inertia_origin() * m.ang + h.cross(m.lin),
-            lin: m.lin * self.mass - h.cross(m.ang),
-        }
+        Force { ang: self.inertia_origin() * m.ang + h.cross(m.lin), lin: m.lin * self.mass - h.cross(m.ang) }
     }
 
     /// The same inertia expressed in the parent frame of `pose` (`parent_from_this`).
@@ -189,7 +179,11 @@ impl RigidInertia {
     pub fn add(&self, o: &RigidInertia) -> RigidInertia {
         let mass = self.mass + o.mass;
         if mass <= 0.0 {
-            return RigidInertia { mass: 0.0, com: DVec3::ZERO, inertia_com: self.inertia_com + o.inertia_com };
+            return RigidInertia {
+                mass: 0.0,
+                com: DVec3::ZERO,
+                inertia_com: self.inertia_com + o.inertia_com,
+            };
         }
         let com = (self.com * self.mass + o.com * o.mass) / mass;
         let inertia_com = self.inertia_com

@@ -76,7 +76,8 @@ pub fn model_from_urdf_str(file: &str, text: &str) -> Result<RobotModel, ModelEr
 /// Read and parse a URDF file.
 pub fn model_from_urdf_file(path: &std::path::Path) -> Result<RobotModel, ModelError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io { file: file.clone(), source })?;
+    let text =
+        std::fs::read_to_string(path).map_err(|source| ModelError::Io { file: file.clone(), source })?;
     model_from_urdf_str(&file, &text)
 }
 
@@ -143,23 +144,14 @@ fn build_tree(file: &str, robot: &urdf_rs::Robot) -> Result<RobotModel, ModelErr
     if fixed_base {
         placement[root] = Some(Placement { body: None, body_from_link: Pose::IDENTITY });
     } else {
-        bodies.push(Body {
-            name: root_link.name.clone(),
-            parent: None,
-            joint_name: "floating_base".into(),
-            joint: JointKind::Free,
-            joint_origin: Pose::IDENTITY,
-            axis: DVec3::ZERO,
-            limit: None,
-            effort: 0.0,
-            velocity: 0.0,
-            inertia: RigidInertia::ZERO,
-            links: Vec::new(),
-            massless_links: Vec::new(),
-            collisions: Vec::new(),
-            q_index: 0,
-            v_index: 0,
-        });
+        bodies.push(new_body(
+            &root_link.name,
+            None,
+            "floating_base",
+            JointKind::Free,
+            Pose::IDENTITY,
+            DVec3::ZERO,
+        ));
         placement[root] = Some(Placement { body: Some(0), body_from_link: Pose::IDENTITY });
         attach_link(file, root_link, &mut bodies, &mut frames, 0, Pose::IDENTITY)?;
     }
@@ -183,9 +175,7 @@ fn build_tree(file: &str, robot: &urdf_rs::Robot) -> Result<RobotModel, ModelErr
                 }
                 Placement { body: pp.body, body_from_link }
             }
-            urdf_rs::JointType::Revolute
-            | urdf_rs::JointType::Continuous
-            | urdf_rs::JointType::Prismatic => {
+            urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous | urdf_rs::JointType::Prismatic => {
                 let axis = DVec3::from_array(j.axis.xyz.0);
                 if !(axis.length() > 1e-9) || !axis.is_finite() {
                     return Err(ModelError::ZeroAxis { file: file.into(), joint: j.name.clone() });
@@ -210,23 +200,18 @@ fn build_tree(file: &str, robot: &urdf_rs::Robot) -> Result<RobotModel, ModelErr
                     (lo.is_finite() && hi.is_finite() && lo < hi).then_some((lo, hi))
                 };
                 let b = bodies.len();
-                bodies.push(Body {
-                    name: link.name.clone(),
-                    parent: pp.body,
-                    joint_name: j.name.clone(),
-                    joint: kind,
-                    joint_origin: pp.body_from_link.compose(&origin),
-                    axis: axis.normalize(),
-                    limit,
-                    effort: finite_or_zero(j.limit.effort),
-                    velocity: finite_or_zero(j.limit.velocity),
-                    inertia: RigidInertia::ZERO,
-                    links: Vec::new(),
-                    massless_links: Vec::new(),
-                    collisions: Vec::new(),
-                    q_index: 0,
-                    v_index: 0,
-                });
+                let mut body = new_body(
+                    &link.name,
+                    pp.body,
+                    &j.name,
+                    kind,
+                    pp.body_from_link.compose(&origin),
+                    axis.normalize(),
+                );
+                body.limit = limit;
+                body.effort = finite_or_zero(j.limit.effort);
+                body.velocity = finite_or_zero(j.limit.velocity);
+                bodies.push(body);
                 attach_link(file, link, &mut bodies, &mut frames, b, Pose::IDENTITY)?;
                 Placement { body: Some(b), body_from_link: Pose::IDENTITY }
             }
@@ -269,6 +254,34 @@ fn build_tree(file: &str, robot: &urdf_rs::Robot) -> Result<RobotModel, ModelErr
         nq,
         nv,
     })
+}
+
+/// A body with no mass yet (links are attached to it afterwards) and no limits.
+fn new_body(
+    name: &str,
+    parent: Option<usize>,
+    joint_name: &str,
+    joint: JointKind,
+    joint_origin: Pose,
+    axis: DVec3,
+) -> Body {
+    Body {
+        name: name.to_string(),
+        parent,
+        joint_name: joint_name.to_string(),
+        joint,
+        joint_origin,
+        axis,
+        limit: None,
+        effort: 0.0,
+        velocity: 0.0,
+        inertia: RigidInertia::ZERO,
+        links: Vec::new(),
+        massless_links: Vec::new(),
+        collisions: Vec::new(),
+        q_index: 0,
+        v_index: 0,
+    }
 }
 
 fn finite_or_zero(x: f64) -> f64 {

@@ -41,8 +41,23 @@ pub struct BodyParams {
     pub _pad1: u32,
 }
 gpu_struct!(BodyParams {
-    rot0, rot1, rot2, pos, axis, com, inertia0, inertia1, inertia2, parent, kind, q_index, v_index,
-    dof_parent, nv, _pad0, _pad1
+    rot0,
+    rot1,
+    rot2,
+    pos,
+    axis,
+    com,
+    inertia0,
+    inertia1,
+    inertia2,
+    parent,
+    kind,
+    q_index,
+    v_index,
+    dof_parent,
+    nv,
+    _pad0,
+    _pad1
 });
 
 /// One actuated joint, in action order (twin of `DofParams`).
@@ -63,7 +78,18 @@ pub struct DofParams {
     pub _pad: u32,
 }
 gpu_struct!(DofParams {
-    kp, kd, torque_limit, damping, armature, frictionloss, lower, upper, q_index, v_index, limited, _pad
+    kp,
+    kd,
+    torque_limit,
+    damping,
+    armature,
+    frictionloss,
+    lower,
+    upper,
+    q_index,
+    v_index,
+    limited,
+    _pad
 });
 
 /// One contact sphere (twin of `ContactParams`).

@@ -144,9 +144,14 @@ impl ReferenceSim {
             contact_row.push(Some((rows_j.len(), frame)));
             let jac = point_jacobian(model, &self.q, cp.body, pl);
             for (k, d) in frame.iter().enumerate() {
-                let j: Vec<f64> = (0..nv).map(|i| d.x * jac[0][i] + d.y * jac[1][i] + d.z * jac[2][i]).collect();
+                let j: Vec<f64> =
+                    (0..nv).map(|i| d.x * jac[0][i] + d.y * jac[1][i] + d.z * jac[2][i]).collect();
                 let vrel = dot(&j, &self.v);
-                target.push(if k == 0 { vrel + dt * (-kb * vrel - kk * dist) } else { vrel + dt * (-kb * vrel) });
+                target.push(if k == 0 {
+                    vrel + dt * (-kb * vrel - kk * dist)
+                } else {
+                    vrel + dt * (-kb * vrel)
+                });
                 lambda.push(self.lambda[3 * c + k]);
                 rows_j.push(j);
             }
@@ -156,7 +161,13 @@ impl ReferenceSim {
             let body = &model.bodies[b];
             let Some((lo, hi)) = body.limit else { continue };
             let qv = self.q[body.q_index];
-            let (dist, sign) = if qv < lo { (qv - lo, 1.0) } else if qv > hi { (hi - qv, -1.0) } else { continue };
+            let (dist, sign) = if qv < lo {
+                (qv - lo, 1.0)
+            } else if qv > hi {
+                (hi - qv, -1.0)
+            } else {
+                continue;
+            };
             let mut j = vec![0.0; nv];
             j[body.v_index] = sign;
             let vrel = sign * self.v[body.v_index];
@@ -167,7 +178,8 @@ impl ReferenceSim {
         let nrows = rows_j.len();
         // Delassus matrix, regularization, offsets.
         let y: Vec<Vec<f64>> = rows_j.iter().map(|j| solve(j)).collect();
-        let a: Vec<Vec<f64>> = (0..nrows).map(|r| (0..nrows).map(|s| dot(&rows_j[s], &y[r])).collect()).collect();
+        let a: Vec<Vec<f64>> =
+            (0..nrows).map(|r| (0..nrows).map(|s| dot(&rows_j[s], &y[r])).collect()).collect();
         let reg: Vec<f64> = (0..nrows)
             .map(|r| {
                 let d = if r < ncontact_rows && r % 3 != 0 { cfg.friction_impedance } else { imp };

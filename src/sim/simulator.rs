@@ -69,7 +69,8 @@ impl Simulator {
 
     /// Submit `steps` control steps in one command buffer (no wait, no readback).
     pub fn step(&self, ctx: &GpuContext, steps: usize) {
-        let mut enc = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sim step") });
+        let mut enc =
+            ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sim step") });
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
             for _ in 0..steps {

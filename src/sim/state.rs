@@ -85,7 +85,12 @@ fn transpose_into(rows: usize, n: usize, env: usize, values: &[f32], out: &mut [
 }
 
 impl SimState {
-    pub fn new(ctx: &GpuContext, sizes: ModelSizes, num_envs: usize, nominal: &EnvParams) -> Result<Self, GpuError> {
+    pub fn new(
+        ctx: &GpuContext,
+        sizes: ModelSizes,
+        num_envs: usize,
+        nominal: &EnvParams,
+    ) -> Result<Self, GpuError> {
         if num_envs == 0 {
             return Err(GpuError::Buffer { label: "sim state".into(), what: "--envs must be >= 1".into() });
         }
@@ -117,7 +122,10 @@ impl SimState {
 
     fn check_len(&self, what: &str, got: usize, want: usize) -> Result<(), GpuError> {
         if got != want {
-            return Err(GpuError::Buffer { label: "sim state".into(), what: format!("{what} has {got} values, {want} expected") });
+            return Err(GpuError::Buffer {
+                label: "sim state".into(),
+                what: format!("{what} has {got} values, {want} expected"),
+            });
         }
         Ok(())
     }

@@ -42,9 +42,8 @@ fn burn_tensor_and_wgsl_kernel_exchange_buffers_on_device() {
     let half: Vec<f32> = omegas.iter().flatten().map(|x| x * 0.5).collect();
     let omega_t = Tensor::<2>::from_data(TensorData::new(half, [n, 4]), &device).mul_scalar(2.0);
     with_tensor_buffer(&omega_t, |omega_binding| {
-        let group = kernel
-            .bind_external(ctx, omega_binding, kernel.quats.raw().as_entire_buffer_binding())
-            .unwrap();
+        let group =
+            kernel.bind_external(ctx, omega_binding, kernel.quats.raw().as_entire_buffer_binding()).unwrap();
         let mut enc = ctx.device.create_command_encoder(&Default::default());
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
@@ -67,7 +66,13 @@ fn burn_tensor_and_wgsl_kernel_exchange_buffers_on_device() {
             .bind_external(ctx, kernel.omegas.raw().as_entire_buffer_binding(), out_binding.clone())
             .unwrap();
         let mut enc = ctx.device.create_command_encoder(&Default::default());
-        enc.copy_buffer_to_buffer(staging.raw(), 0, out_binding.buffer, out_binding.offset, staging.byte_size());
+        enc.copy_buffer_to_buffer(
+            staging.raw(),
+            0,
+            out_binding.buffer,
+            out_binding.offset,
+            staging.byte_size(),
+        );
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
             kernel.encode_with(&mut pass, &group);
@@ -83,4 +88,3 @@ fn burn_tensor_and_wgsl_kernel_exchange_buffers_on_device() {
     let e = max_err(&expect, &vals);
     assert!(e < 1e-5, "burn reading our kernel's output: max error {e}");
 }
-

@@ -30,8 +30,7 @@ fn rel(p: &Path) -> String {
 
 fn compose_from_disk(path: &str) -> String {
     let root = shader_root();
-    compose_with(path, &|p| std::fs::read_to_string(root.join(p)).ok())
-        .unwrap_or_else(|e| panic!("{e}"))
+    compose_with(path, &|p| std::fs::read_to_string(root.join(p)).ok()).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn parse(path: &str) -> naga::Module {
@@ -67,10 +66,14 @@ fn is_module(path: &str) -> bool {
 }
 
 fn all_modules() -> Vec<(String, naga::Module)> {
-    all_files().into_iter().filter(|p| !is_module(p)).map(|p| {
-        let m = parse(&p);
-        (p, m)
-    }).collect()
+    all_files()
+        .into_iter()
+        .filter(|p| !is_module(p))
+        .map(|p| {
+            let m = parse(&p);
+            (p, m)
+        })
+        .collect()
 }
 
 fn includes(path: &str, out: &mut Vec<String>) {
@@ -105,8 +108,13 @@ fn every_shader_validates_and_is_embedded() {
 
 fn check_twin(rust: &StructLayout, wgsl: &(u32, Vec<(String, u32)>), shader: &str) {
     let (size, fields) = wgsl;
-    assert_eq!(rust.size as u32, *size, "struct {} size: Rust {} vs WGSL {} ({shader})", rust.name, rust.size, size);
-    let rust_fields: Vec<(String, u32)> = rust.fields.iter().map(|(n, o)| (n.to_string(), *o as u32)).collect();
+    assert_eq!(
+        rust.size as u32, *size,
+        "struct {} size: Rust {} vs WGSL {} ({shader})",
+        rust.name, rust.size, size
+    );
+    let rust_fields: Vec<(String, u32)> =
+        rust.fields.iter().map(|(n, o)| (n.to_string(), *o as u32)).collect();
     assert_eq!(
         &rust_fields, fields,
         "struct {} fields (name, offset): Rust {:?} vs WGSL {:?} ({shader})",

@@ -2,8 +2,8 @@
 
 use glam::{DMat3, DQuat, DVec3};
 use lift::robot::dynamics::{
-    DenseMatrix, bias_forces, centroidal_momentum, forward_dynamics, forward_kinematics,
-    kinetic_energy, mass_matrix, normalize_q, point_jacobian, potential_energy, qdot, rnea,
+    DenseMatrix, bias_forces, centroidal_momentum, forward_dynamics, forward_kinematics, kinetic_energy,
+    mass_matrix, normalize_q, point_jacobian, potential_energy, qdot, rnea,
 };
 use lift::robot::{GRAVITY, RobotModel, model_from_urdf_file};
 
@@ -78,7 +78,12 @@ fn free_body_mass_matrix_is_its_spatial_inertia_in_free_joint_coordinates() {
     let b = m.bodies[0].inertia;
     let mut rng = Rng::new(3);
     for _ in 0..10 {
-        let quat = DQuat::from_euler(glam::EulerRot::ZYX, rng.uniform(-3.0, 3.0), rng.uniform(-1.5, 1.5), rng.uniform(-3.0, 3.0));
+        let quat = DQuat::from_euler(
+            glam::EulerRot::ZYX,
+            rng.uniform(-3.0, 3.0),
+            rng.uniform(-1.5, 1.5),
+            rng.uniform(-3.0, 3.0),
+        );
         let q = [0.3, -0.2, 1.0, quat.w, quat.x, quat.y, quat.z];
         let r = DMat3::from_quat(quat);
         // T = ½ m |v_w − R [c]× ω|² + ½ ωᵀ I_c ω, so with v = (v_w, ω_body):
@@ -125,7 +130,12 @@ fn random_state(model: &RobotModel, rng: &mut Rng) -> (Vec<f64>, Vec<f64>) {
         q[0] = rng.uniform(-1.0, 1.0);
         q[1] = rng.uniform(-1.0, 1.0);
         q[2] = rng.uniform(0.5, 1.5);
-        let quat = DQuat::from_euler(glam::EulerRot::ZYX, rng.uniform(-3.0, 3.0), rng.uniform(-1.5, 1.5), rng.uniform(-3.0, 3.0));
+        let quat = DQuat::from_euler(
+            glam::EulerRot::ZYX,
+            rng.uniform(-3.0, 3.0),
+            rng.uniform(-1.5, 1.5),
+            rng.uniform(-3.0, 3.0),
+        );
         q[3..7].copy_from_slice(&[quat.w, quat.x, quat.y, quat.z]);
     }
     for b in &model.bodies {
@@ -154,7 +164,10 @@ fn mass_matrix_is_symmetric_positive_definite_and_equals_rnea_columns() {
             let scale = max_abs(&mm);
             for i in 0..model.nv {
                 for j in 0..model.nv {
-                    assert!((mm.get(i, j) - mm.get(j, i)).abs() <= 1e-12 * scale, "{name}: M not symmetric at {i},{j}");
+                    assert!(
+                        (mm.get(i, j) - mm.get(j, i)).abs() <= 1e-12 * scale,
+                        "{name}: M not symmetric at {i},{j}"
+                    );
                 }
             }
             assert!(mm.cholesky().is_some(), "{name}: M is not positive definite");
@@ -166,7 +179,11 @@ fn mass_matrix_is_symmetric_positive_definite_and_equals_rnea_columns() {
                 let tau = rnea(&model, &q, &v, &e, GRAVITY);
                 for r in 0..model.nv {
                     let col = tau[r] - bias[r];
-                    assert!((col - mm.get(r, i)).abs() <= 1e-10 * scale, "{name}: M[{r},{i}] CRBA {} vs RNEA {col}", mm.get(r, i));
+                    assert!(
+                        (col - mm.get(r, i)).abs() <= 1e-10 * scale,
+                        "{name}: M[{r},{i}] CRBA {} vs RNEA {col}",
+                        mm.get(r, i)
+                    );
                 }
             }
         }
@@ -187,7 +204,11 @@ fn inverse_of_forward_dynamics_is_identity() {
             let back = rnea(&model, &q, &v, &qacc, GRAVITY);
             for i in 0..model.nv {
                 let t = back[i] + arm[i] * qacc[i];
-                assert!((t - tau[i]).abs() < 1e-8 * (1.0 + tau[i].abs()), "{name}: dof {i}: {t} vs {}", tau[i]);
+                assert!(
+                    (t - tau[i]).abs() < 1e-8 * (1.0 + tau[i].abs()),
+                    "{name}: dof {i}: {t} vs {}",
+                    tau[i]
+                );
             }
         }
     }
@@ -223,8 +244,14 @@ fn gravity_forces_are_the_gradient_of_potential_energy() {
             let (mut qp, mut qm) = (q.clone(), q.clone());
             qp[b.q_index] += h;
             qm[b.q_index] -= h;
-            let d = (potential_energy(&model, &qp, GRAVITY) - potential_energy(&model, &qm, GRAVITY)) / (2.0 * h);
-            assert!((d - g[b.v_index]).abs() < 1e-6 * (1.0 + d.abs()), "{name} {}: dV/dq {d} vs G {}", b.joint_name, g[b.v_index]);
+            let d =
+                (potential_energy(&model, &qp, GRAVITY) - potential_energy(&model, &qm, GRAVITY)) / (2.0 * h);
+            assert!(
+                (d - g[b.v_index]).abs() < 1e-6 * (1.0 + d.abs()),
+                "{name} {}: dV/dq {d} vs G {}",
+                b.joint_name,
+                g[b.v_index]
+            );
         }
     }
 }
@@ -242,7 +269,12 @@ fn contact_jacobian_maps_velocities_to_fk_point_velocities() {
             let fk = kin.point_velocity(c.body, p);
             for r in 0..3 {
                 let jv: f64 = jac[r].iter().zip(&v).map(|(a, b)| a * b).sum();
-                assert!((jv - fk[r]).abs() < 1e-12 * (1.0 + fk[r].abs()), "{name} {}: J v {jv} vs FK {}", c.name, fk[r]);
+                assert!(
+                    (jv - fk[r]).abs() < 1e-12 * (1.0 + fk[r].abs()),
+                    "{name} {}: J v {jv} vs FK {}",
+                    c.name,
+                    fk[r]
+                );
             }
             // Finite difference of the FK position along q̇ agrees too.
             let h = 1e-7;
@@ -259,7 +291,9 @@ fn contact_jacobian_maps_velocities_to_fk_point_velocities() {
 /// One RK4 step of the unforced dynamics in zero gravity.
 fn rk4(model: &RobotModel, q: &[f64], v: &[f64], dt: f64) -> (Vec<f64>, Vec<f64>) {
     let zero = vec![0.0; model.nv];
-    let f = |q: &[f64], v: &[f64]| (qdot(model, q, v), forward_dynamics(model, q, v, &zero, DVec3::ZERO).unwrap());
+    let f = |q: &[f64], v: &[f64]| {
+        (qdot(model, q, v), forward_dynamics(model, q, v, &zero, DVec3::ZERO).unwrap())
+    };
     let add = |a: &[f64], b: &[f64], s: f64| a.iter().zip(b).map(|(x, y)| x + s * y).collect::<Vec<_>>();
     let (k1q, k1v) = f(q, v);
     let (k2q, k2v) = f(&add(q, &k1q, dt / 2.0), &add(v, &k1v, dt / 2.0));
@@ -296,8 +330,18 @@ fn free_floating_robot_conserves_momentum_and_energy_in_zero_gravity() {
         let m1 = centroidal_momentum(&model, &q, &v);
         // Stated drift bounds for RK4 at dt = 1 ms over 1 s.
         assert!((e1 - e0).abs() < 1e-6 * e0, "{name}: energy {e0} -> {e1}");
-        assert!((m1.linear - m0.linear).length() < 1e-9 * (1.0 + m0.linear.length()), "{name}: p {} -> {}", m0.linear, m1.linear);
-        assert!((m1.angular - m0.angular).length() < 1e-6 * (1.0 + m0.angular.length()), "{name}: L {} -> {}", m0.angular, m1.angular);
+        assert!(
+            (m1.linear - m0.linear).length() < 1e-9 * (1.0 + m0.linear.length()),
+            "{name}: p {} -> {}",
+            m0.linear,
+            m1.linear
+        );
+        assert!(
+            (m1.angular - m0.angular).length() < 1e-6 * (1.0 + m0.angular.length()),
+            "{name}: L {} -> {}",
+            m0.angular,
+            m1.angular
+        );
         // The COM moves in a straight line at constant velocity.
         let expect = m0.com + m0.com_velocity * (dt * steps as f64);
         assert!((m1.com - expect).length() < 1e-8, "{name}: com {} vs {expect}", m1.com);

@@ -21,9 +21,15 @@ fn t1_12dof_matches_booster_numbers() {
     }
     // Per-actuator data from the sidecar (LIFT gains and limits).
     let knee = m.actuated.iter().position(|&b| m.bodies[b].joint_name == "Left_Knee_Pitch").unwrap();
-    assert_eq!((m.actuators[knee].kp, m.actuators[knee].damping, m.actuators[knee].torque_limit), (50.0, 3.0, 65.0));
+    assert_eq!(
+        (m.actuators[knee].kp, m.actuators[knee].damping, m.actuators[knee].torque_limit),
+        (50.0, 3.0, 65.0)
+    );
     let ankle = m.actuated.iter().position(|&b| m.bodies[b].joint_name == "Right_Ankle_Roll").unwrap();
-    assert_eq!((m.actuators[ankle].kp, m.actuators[ankle].damping, m.actuators[ankle].torque_limit), (30.0, 1.0, 15.0));
+    assert_eq!(
+        (m.actuators[ankle].kp, m.actuators[ankle].damping, m.actuators[ankle].torque_limit),
+        (30.0, 1.0, 15.0)
+    );
     let home = m.keyframe("home").unwrap();
     assert_eq!(home.q[2], 0.665);
     assert_eq!(home.q[7 + 4], -0.25);
@@ -65,7 +71,8 @@ fn fixed_merge_combines_inertia_exactly() {
 
 fn load_err(name: &str) -> String {
     let p = fixture(name);
-    let r = if name.ends_with(".toml") { RobotModel::load_sidecar_file(&p) } else { model_from_urdf_file(&p) };
+    let r =
+        if name.ends_with(".toml") { RobotModel::load_sidecar_file(&p) } else { model_from_urdf_file(&p) };
     match r {
         Ok(_) => panic!("{name} loaded but must fail"),
         Err(e) => e.to_string(),
@@ -83,9 +90,15 @@ fn bad_inputs_name_the_file_and_element() {
     let e = load_err("zero_axis.urdf");
     assert!(e.contains("zero_axis.urdf") && e.contains("`knee`") && e.contains("zero axis"), "{e}");
     let e = load_err("bad_inertia.urdf");
-    assert!(e.contains("bad_inertia.urdf") && e.contains("`shin`") && e.contains("not positive definite"), "{e}");
+    assert!(
+        e.contains("bad_inertia.urdf") && e.contains("`shin`") && e.contains("not positive definite"),
+        "{e}"
+    );
     let e = load_err("unknown_joint.toml");
-    assert!(e.contains("unknown_joint.toml") && e.contains("`elbow`") && e.contains("actuated_joints"), "{e}");
+    assert!(
+        e.contains("unknown_joint.toml") && e.contains("`elbow`") && e.contains("actuated_joints"),
+        "{e}"
+    );
     let e = load_err("missing_urdf.toml");
     assert!(e.contains("does_not_exist.urdf") && e.contains("cannot read"), "{e}");
     match RobotModel::load("t1_99dof") {

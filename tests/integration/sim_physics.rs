@@ -1,8 +1,8 @@
 //! Physical behaviour of the GPU simulator against closed forms and invariants.
 
 use glam::DVec3;
-use lift::robot::dynamics::{centroidal_momentum, forward_kinematics};
 use lift::robot::RobotModel;
+use lift::robot::dynamics::{centroidal_momentum, forward_kinematics};
 use lift::sim::{SimConfig, Simulator, Terrain};
 
 use crate::sim_reference::t1_stand_model;
@@ -147,7 +147,11 @@ fn t1_stands_for_ten_seconds_after_a_drop() {
         .map(|(c, p)| -(p.z - c.radius))
         .fold(f64::MIN, f64::max);
     let drift = (qf[0].powi(2) + qf[1].powi(2)).sqrt();
-    println!("stand: base height in [{hmin:.4}, {hmax:.4}] after landing, penetration {:.2} mm, drift {:.2} mm", pen * 1e3, drift * 1e3);
+    println!(
+        "stand: base height in [{hmin:.4}, {hmax:.4}] after landing, penetration {:.2} mm, drift {:.2} mm",
+        pen * 1e3,
+        drift * 1e3
+    );
     assert!(hmin > 0.6, "fell: min height {hmin}");
     assert!(hmax - hmin < 0.01, "base height varies by {} m", hmax - hmin);
     assert!(pen < 2e-3, "steady-state penetration {pen} m");
@@ -184,7 +188,11 @@ fn robot_dropped_on_rough_terrain_rests_on_the_surface() {
         }
         let speed = gv[e].iter().fold(0.0f32, |a, x| a.max(x.abs()));
         let (h, _) = terrain.height_normal(q[0], q[1]);
-        println!("rough env {e}: deepest contact {:.2} mm, base {:.3} m over the ground, max |v| {speed:.3}", deepest * 1e3, q[2] - h);
+        println!(
+            "rough env {e}: deepest contact {:.2} mm, base {:.3} m over the ground, max |v| {speed:.3}",
+            deepest * 1e3,
+            q[2] - h
+        );
         assert!(deepest < 5e-3, "env {e}: a contact point is {deepest} m under the surface");
         assert!(q[2] - h > 0.2, "env {e}: base at {} m over the ground", q[2] - h);
     }
@@ -235,8 +243,10 @@ fn a_million_random_action_steps_keep_every_value_finite() {
     let outs = sim.state.read_outputs(ctx).unwrap();
     let flagged = outs.iter().filter(|o| o.status != 0.0).count();
     let finite = q.iter().chain(&v).flatten().all(|x| x.is_finite())
-        && outs.iter().all(|o| o.qacc.iter().chain(&o.actuator_force).all(|x| x.is_finite())
-            && o.contact_force.iter().flatten().all(|x| x.is_finite()));
+        && outs.iter().all(|o| {
+            o.qacc.iter().chain(&o.actuator_force).all(|x| x.is_finite())
+                && o.contact_force.iter().flatten().all(|x| x.is_finite())
+        });
     println!(
         "{} env-steps with random actions in {:.1} s: {flagged} of {n} envs flagged (frozen at their last finite state)",
         steps * n,

@@ -39,8 +39,24 @@ pub struct SimParams {
     pub _pad2: f32,
 }
 gpu_struct!(SimParams {
-    num_envs, substeps, solver_iterations, terrain_kind, gravity, dt, timeconst, dampratio, impedance,
-    hf_nx, hf_ny, hf_cell, max_speed, hf_origin, friction_impedance, _pad0, _pad1, _pad2
+    num_envs,
+    substeps,
+    solver_iterations,
+    terrain_kind,
+    gravity,
+    dt,
+    timeconst,
+    dampratio,
+    impedance,
+    hf_nx,
+    hf_ny,
+    hf_cell,
+    max_speed,
+    hf_origin,
+    friction_impedance,
+    _pad0,
+    _pad1,
+    _pad2
 });
 
 /// The fused physics-step kernel, with its bind group over one `SimState` (built once).
@@ -142,7 +158,14 @@ impl StepPhysics {
                 state.aux.raw(),
             ],
         )?;
-        Ok(Self { kernel, group, params, _terrain: terrain_buf, num_envs: state.num_envs, substeps: config.substeps })
+        Ok(Self {
+            kernel,
+            group,
+            params,
+            _terrain: terrain_buf,
+            num_envs: state.num_envs,
+            substeps: config.substeps,
+        })
     }
 
     /// Record one control step (`substeps` physics steps) for all envs.
