@@ -53,6 +53,19 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 20)]
         reps: usize,
     },
+    /// Seconds per AdamW update of a critic-sized MLP on each burn backend (backend choice).
+    Train {
+        /// Comma-separated backends: wgpu, flex, ndarray.
+        #[arg(long, default_value = "flex,ndarray", value_delimiter = ',')]
+        backends: Vec<String>,
+        #[arg(long, default_value_t = 1024)]
+        batch: usize,
+        /// Layer sizes, input first (default: the paper's critic on T1LowDim, 109 + 12 inputs).
+        #[arg(long, default_value = "121,1024,512,256,1", value_delimiter = ',')]
+        sizes: Vec<usize>,
+        #[arg(long, default_value_t = 20)]
+        updates: usize,
+    },
     /// Simulator env-steps/s and physics-steps/s for a robot at several env counts.
     Sim {
         /// Built-in robot or sidecar path.
@@ -100,6 +113,30 @@ pub fn run() -> Result<()> {
                 reports.push(r);
             }
             println!("{}", serde_json::to_string_pretty(&reports)?);
+            Ok(())
+        }
+        Command::Bench(BenchCommand::Train { backends, batch, sizes, updates }) => {
+            if sizes.len() < 2 || sizes.contains(&0) || batch == 0 || updates == 0 {
+                anyhow::bail!("--sizes needs at least two positive sizes; --batch and --updates must be positive");
+            }
+            let ctx = context(&cli.adapter)?;
+            let mut out = Vec::new();
+            for b in backends {
+                let backend = match b.parse::<lift::gpu::TrainBackendChoice>()? {
+                    lift::gpu::TrainBackendChoice::Auto => lift::gpu::TrainBackend::resolve(Default::default(), &ctx),
+                    lift::gpu::TrainBackendChoice::Wgpu => lift::gpu::TrainBackend::Wgpu,
+                    lift::gpu::TrainBackendChoice::Flex => lift::gpu::TrainBackend::Flex,
+                    lift::gpu::TrainBackendChoice::Ndarray => lift::gpu::TrainBackend::Ndarray,
+                };
+                let device = ctx.train_device(backend)?;
+                let (secs, loss) = lift::gpu::train_probe::time_updates(&device, &sizes, batch, 3, updates);
+                eprintln!("{backend}: {:.1} ms per update ({:.1} updates/s), final loss {loss:.4}", secs * 1e3, 1.0 / secs);
+                out.push(serde_json::json!({
+                    "bench": "train_probe", "backend": backend.to_string(), "adapter": ctx.summary.name,
+                    "batch": batch, "sizes": sizes, "seconds_per_update": secs, "updates_per_second": 1.0 / secs,
+                }));
+            }
+            println!("{}", serde_json::to_string_pretty(&out)?);
             Ok(())
         }
         Command::Model(cmd) => model::run(cmd),

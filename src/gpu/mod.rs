@@ -8,6 +8,7 @@ mod context;
 mod kernel;
 pub mod layout;
 pub mod shader;
+pub mod train_probe;
 
 pub use buffer::GpuBuffer;
 pub use burn_device::{TrainBackend, TrainBackendChoice, with_tensor_buffer};

@@ -1,0 +1,71 @@
+//! A training-step probe for choosing the burn backend: an MLP of the paper's critic size
+//! trained with AdamW on random regression data, timed per update. Written once against
+//! `burn::tensor::Device`; the device decides the backend (wgpu, flex, ndarray).
+
+use burn::module::Module;
+use burn::nn::{Linear, LinearConfig};
+use burn::optim::{AdamWConfig, GradientsParams};
+use burn::tensor::activation::silu;
+use burn::tensor::{Device, Tensor, TensorData};
+
+/// An MLP with swish activations (the networks of `rl` will use the same pattern).
+#[derive(Module, Debug)]
+pub struct ProbeMlp {
+    layers: Vec<Linear>,
+}
+
+impl ProbeMlp {
+    pub fn new(sizes: &[usize], device: &Device) -> Self {
+        Self { layers: sizes.windows(2).map(|w| LinearConfig::new(w[0], w[1]).init(device)).collect() }
+    }
+
+    pub fn forward(&self, mut x: Tensor<2>) -> Tensor<2> {
+        let last = self.layers.len() - 1;
+        for (i, l) in self.layers.iter().enumerate() {
+            x = l.forward(x);
+            if i < last {
+                x = silu(x);
+            }
+        }
+        x
+    }
+}
+
+/// Seconds per AdamW update of an MLP `sizes` on a batch of `batch` rows (after `warmup`
+/// updates), and the final loss (to show the updates learn).
+pub fn time_updates(device: &Device, sizes: &[usize], batch: usize, warmup: usize, updates: usize) -> (f64, f32) {
+    let dev = device.clone().autodiff();
+    let (d_in, d_out) = (sizes[0], *sizes.last().unwrap());
+    let mut model = ProbeMlp::new(sizes, &dev);
+    let mut optim = AdamWConfig::new().init();
+    let mut s = 0x2545_F491_4F6C_DD1Du64;
+    let mut rand = |n: usize| -> Vec<f32> {
+        (0..n)
+            .map(|_| {
+                s ^= s << 13;
+                s ^= s >> 7;
+                s ^= s << 17;
+                ((s >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
+            })
+            .collect()
+    };
+    let x = Tensor::<2>::from_data(TensorData::new(rand(batch * d_in), [batch, d_in]), &dev);
+    let y = Tensor::<2>::from_data(TensorData::new(rand(batch * d_out), [batch, d_out]), &dev);
+    let mut loss_value = 0.0;
+    let mut t0 = std::time::Instant::now();
+    for i in 0..warmup + updates {
+        if i == warmup {
+            let _ = device.sync();
+            t0 = std::time::Instant::now();
+        }
+        let err = model.forward(x.clone()) - y.clone();
+        let loss = (err.clone() * err).mean();
+        let grads = GradientsParams::from_grads(loss.backward(), &model);
+        model = optim.step(1e-3, model, grads);
+        if i + 1 == warmup + updates {
+            loss_value = loss.into_scalar::<f32>();
+        }
+    }
+    let _ = device.sync();
+    (t0.elapsed().as_secs_f64() / updates as f64, loss_value)
+}
