@@ -90,27 +90,9 @@ impl ComputeKernel {
     }
 
     /// A bind group over `buffers` (whole buffers, in binding order). Build once, reuse.
-    pub fn bind_group(
-        &self,
-        ctx: &GpuContext,
-        buffers: &[&wgpu::Buffer],
-    ) -> Result<wgpu::BindGroup, GpuError> {
-        if buffers.len() != self.bindings.len() {
-            return Err(GpuError::Shader {
-                file: self.name.clone(),
-                what: format!("bind group needs {} buffers, got {}", self.bindings.len(), buffers.len()),
-            });
-        }
-        let entries: Vec<wgpu::BindGroupEntry> = buffers
-            .iter()
-            .enumerate()
-            .map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() })
-            .collect();
-        Ok(ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some(&self.name),
-            layout: &self.layout,
-            entries: &entries,
-        }))
+    pub fn bind_group(&self, ctx: &GpuContext, buffers: &[&wgpu::Buffer]) -> Result<wgpu::BindGroup, GpuError> {
+        let ranges: Vec<wgpu::BufferBinding<'_>> = buffers.iter().map(|b| b.as_entire_buffer_binding()).collect();
+        self.bind_group_ranges(ctx, &ranges)
     }
 
     /// A bind group over explicit buffer ranges (e.g. a burn tensor's slice of a pooled buffer).
