@@ -1,5 +1,5 @@
-// StepPhysics: advance every env by `substeps` physics steps of `dt` (one control step) in one
-// dispatch. Invocation `env` simulates env `env` entirely in private memory: forward kinematics,
+// StepPhysics: advance every env by `params.substeps` physics steps of `dt` in one dispatch (the
+// host sets 1 and dispatches once per physics step: see docs/contact.md). Invocation `env` simulates env `env` entirely in private memory: forward kinematics,
 // RNEA bias, CRBA + tree-sparse LTDL, PD actuation with implicit joint damping and smooth
 // friction loss, and a velocity-level soft-constraint solver (projected Gauss-Seidel on the
 // Delassus matrix J M^-1 J^T of contact normal + 2 tangent rows with an elliptic Coulomb cone and

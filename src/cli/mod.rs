@@ -117,20 +117,28 @@ pub fn run() -> Result<()> {
         }
         Command::Bench(BenchCommand::Train { backends, batch, sizes, updates }) => {
             if sizes.len() < 2 || sizes.contains(&0) || batch == 0 || updates == 0 {
-                anyhow::bail!("--sizes needs at least two positive sizes; --batch and --updates must be positive");
+                anyhow::bail!(
+                    "--sizes needs at least two positive sizes; --batch and --updates must be positive"
+                );
             }
             let ctx = context(&cli.adapter)?;
             let mut out = Vec::new();
             for b in backends {
                 let backend = match b.parse::<lift::gpu::TrainBackendChoice>()? {
-                    lift::gpu::TrainBackendChoice::Auto => lift::gpu::TrainBackend::resolve(Default::default(), &ctx),
+                    lift::gpu::TrainBackendChoice::Auto => {
+                        lift::gpu::TrainBackend::resolve(Default::default(), &ctx)
+                    }
                     lift::gpu::TrainBackendChoice::Wgpu => lift::gpu::TrainBackend::Wgpu,
                     lift::gpu::TrainBackendChoice::Flex => lift::gpu::TrainBackend::Flex,
                     lift::gpu::TrainBackendChoice::Ndarray => lift::gpu::TrainBackend::Ndarray,
                 };
                 let device = ctx.train_device(backend)?;
                 let (secs, loss) = lift::gpu::train_probe::time_updates(&device, &sizes, batch, 3, updates);
-                eprintln!("{backend}: {:.1} ms per update ({:.1} updates/s), final loss {loss:.4}", secs * 1e3, 1.0 / secs);
+                eprintln!(
+                    "{backend}: {:.1} ms per update ({:.1} updates/s), final loss {loss:.4}",
+                    secs * 1e3,
+                    1.0 / secs
+                );
                 out.push(serde_json::json!({
                     "bench": "train_probe", "backend": backend.to_string(), "adapter": ctx.summary.name,
                     "batch": batch, "sizes": sizes, "seconds_per_update": secs, "updates_per_second": 1.0 / secs,

@@ -162,3 +162,12 @@ pub(crate) fn read_buffer<T: Pod>(
     staging.unmap();
     Ok(out)
 }
+
+/// A uniform buffer holding `value` (writable later with `queue.write_buffer`).
+pub fn uniform_buffer<T: Pod>(ctx: &GpuContext, label: &str, value: &T) -> wgpu::Buffer {
+    ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents: bytemuck::bytes_of(value),
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+    })
+}

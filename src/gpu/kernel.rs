@@ -90,8 +90,13 @@ impl ComputeKernel {
     }
 
     /// A bind group over `buffers` (whole buffers, in binding order). Build once, reuse.
-    pub fn bind_group(&self, ctx: &GpuContext, buffers: &[&wgpu::Buffer]) -> Result<wgpu::BindGroup, GpuError> {
-        let ranges: Vec<wgpu::BufferBinding<'_>> = buffers.iter().map(|b| b.as_entire_buffer_binding()).collect();
+    pub fn bind_group(
+        &self,
+        ctx: &GpuContext,
+        buffers: &[&wgpu::Buffer],
+    ) -> Result<wgpu::BindGroup, GpuError> {
+        let ranges: Vec<wgpu::BufferBinding<'_>> =
+            buffers.iter().map(|b| b.as_entire_buffer_binding()).collect();
         self.bind_group_ranges(ctx, &ranges)
     }
 

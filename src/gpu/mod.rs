@@ -10,7 +10,7 @@ pub mod layout;
 pub mod shader;
 pub mod train_probe;
 
-pub use buffer::GpuBuffer;
+pub use buffer::{GpuBuffer, uniform_buffer};
 pub use burn_device::{TrainBackend, TrainBackendChoice, with_tensor_buffer};
 pub use context::{AdapterChoice, AdapterSummary, GpuContext, GpuError};
 pub use kernel::{Binding, ComputeKernel, validate_wgsl, workgroups_for};

@@ -33,7 +33,13 @@ impl ProbeMlp {
 
 /// Seconds per AdamW update of an MLP `sizes` on a batch of `batch` rows (after `warmup`
 /// updates), and the final loss (to show the updates learn).
-pub fn time_updates(device: &Device, sizes: &[usize], batch: usize, warmup: usize, updates: usize) -> (f64, f32) {
+pub fn time_updates(
+    device: &Device,
+    sizes: &[usize],
+    batch: usize,
+    warmup: usize,
+    updates: usize,
+) -> (f64, f32) {
     let dev = device.clone().autodiff();
     let (d_in, d_out) = (sizes[0], *sizes.last().unwrap());
     let mut model = ProbeMlp::new(sizes, &dev);

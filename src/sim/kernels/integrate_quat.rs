@@ -4,7 +4,7 @@
 use bytemuck::{Pod, Zeroable};
 
 use crate::gpu::layout::KernelInfo;
-use crate::gpu::{Binding, ComputeKernel, GpuBuffer, GpuContext, GpuError, workgroups_for};
+use crate::gpu::{Binding, ComputeKernel, GpuBuffer, GpuContext, GpuError, uniform_buffer, workgroups_for};
 use crate::gpu_struct;
 
 /// Uniform parameters of one dispatch.
@@ -54,12 +54,7 @@ impl IntegrateQuat {
         )?;
         let quats_buf = GpuBuffer::from_slice(ctx, "integrate_quat quats", quats)?;
         let omegas_buf = GpuBuffer::from_slice(ctx, "integrate_quat omegas", omegas)?;
-        let params = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("integrate_quat params"),
-            size: size_of::<IntegrateQuatParams>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        let params = uniform_buffer(ctx, "integrate_quat params", &IntegrateQuatParams::zeroed());
         let group = kernel.bind_group(ctx, &[&params, omegas_buf.raw(), quats_buf.raw()])?;
         Ok(Self { kernel, group, params, quats: quats_buf, omegas: omegas_buf, count: quats.len() })
     }

@@ -1,11 +1,11 @@
-//! `StepPhysics` (`shaders/sim/step_physics.wgsl`): one dispatch advances every env by one
-//! control step (`substeps` physics steps), entirely on the device.
+//! `StepPhysics` (`shaders/sim/step_physics.wgsl`): one control step of every env, entirely on
+//! the device, as `substeps` dispatches of one physics step each in one compute pass.
 
 use bytemuck::{Pod, Zeroable};
 
 use crate::gpu::layout::KernelInfo;
 use crate::gpu::shader::{compose_with, raw};
-use crate::gpu::{Binding, ComputeKernel, GpuBuffer, GpuContext, GpuError, workgroups_for};
+use crate::gpu::{Binding, ComputeKernel, GpuBuffer, GpuContext, GpuError, uniform_buffer, workgroups_for};
 use crate::gpu_struct;
 use crate::sim::config::SimConfig;
 use crate::sim::model::{ModelBuffers, ModelSizes};
@@ -63,7 +63,7 @@ gpu_struct!(SimParams {
 pub struct StepPhysics {
     kernel: ComputeKernel,
     group: wgpu::BindGroup,
-    params: wgpu::Buffer,
+    _params: wgpu::Buffer,
     _terrain: GpuBuffer<f32>,
     num_envs: usize,
     substeps: u32,
@@ -137,13 +137,7 @@ impl StepPhysics {
             _pad1: 0.0,
             _pad2: 0.0,
         };
-        let params = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("sim params"),
-            size: size_of::<SimParams>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        ctx.queue.write_buffer(&params, 0, bytemuck::bytes_of(&p));
+        let params = uniform_buffer(ctx, "sim params", &p);
         let group = kernel.bind_group(
             ctx,
             &[
@@ -161,7 +155,7 @@ impl StepPhysics {
         Ok(Self {
             kernel,
             group,
-            params,
+            _params: params,
             _terrain: terrain_buf,
             num_envs: state.num_envs,
             substeps: config.substeps,
@@ -173,10 +167,5 @@ impl StepPhysics {
         for _ in 0..self.substeps {
             self.kernel.dispatch(pass, &self.group, workgroups_for(self.num_envs, Self::WORKGROUP_SIZE));
         }
-    }
-
-    /// The uniform buffer (tasks may rewrite it, e.g. to change substeps).
-    pub fn params_buffer(&self) -> &wgpu::Buffer {
-        &self.params
     }
 }
