@@ -1,6 +1,7 @@
 //! The batched simulator: the robot model packed for the GPU, N envs of structure-of-arrays
 //! state, the fused step kernel, terrain, and the CPU f64 reference stepper (the kernel's oracle).
 
+pub mod codegen;
 mod config;
 pub mod kernels;
 mod model;

@@ -7,6 +7,8 @@ use crate::gpu::{GpuBuffer, GpuContext, GpuError};
 use crate::gpu_struct;
 use crate::robot::{JointKind, RobotModel};
 
+use super::codegen::Topology;
+
 pub const KIND_FREE: u32 = 0;
 pub const KIND_REVOLUTE: u32 = 1;
 pub const KIND_PRISMATIC: u32 = 2;
@@ -120,9 +122,6 @@ impl ModelSizes {
         Self { nb: model.bodies.len(), nq: model.nq, nv: model.nv, nu: model.nu(), nc: model.contacts.len() }
     }
     /// Solver rows: 3 per contact, one limit row per actuated joint.
-    pub fn rows(&self) -> usize {
-        (3 * self.nc + self.nu).max(1)
-    }
     /// f32 slots of per-env randomized parameters (see [`EnvParam`](super::EnvParam)).
     pub fn nparam(&self) -> usize {
         2 + self.nb + 5 * self.nu
@@ -135,17 +134,12 @@ impl ModelSizes {
     pub fn wgsl(&self) -> String {
         format!(
             "const NB: u32 = {}u;\nconst NQ: u32 = {}u;\nconst NV: u32 = {}u;\nconst NU: u32 = {}u;\n\
-             const NC: u32 = {}u;\nconst NVNV: u32 = {}u;\nconst NU_A: u32 = {}u;\nconst NC_A: u32 = {}u;\n\
-             const ROWS: u32 = {}u;\nconst NPARAM: u32 = {}u;\nconst NAUX: u32 = {}u;\n",
+             const NC: u32 = {}u;\nconst NPARAM: u32 = {}u;\nconst NAUX: u32 = {}u;\n",
             self.nb,
             self.nq,
             self.nv,
             self.nu,
             self.nc,
-            self.nv * self.nv,
-            self.nu.max(1),
-            self.nc.max(1),
-            self.rows(),
             self.nparam(),
             self.naux()
         )
@@ -159,6 +153,8 @@ fn v4(v: glam::DVec3, w: f64) -> [f32; 4] {
 /// The packed model on the GPU.
 pub struct ModelBuffers {
     pub sizes: ModelSizes,
+    /// The tree the step kernel is generated for (src/sim/codegen.rs).
+    pub topology: Topology,
     pub bodies: GpuBuffer<BodyParams>,
     pub dofs: GpuBuffer<DofParams>,
     pub contacts: GpuBuffer<ContactParams>,
@@ -256,6 +252,7 @@ impl ModelBuffers {
         let (bodies, dofs, contacts) = Self::pack(model);
         Ok(Self {
             sizes: ModelSizes::of(model),
+            topology: Topology::of(model),
             bodies: GpuBuffer::from_slice(ctx, "model bodies", &bodies)?,
             dofs: GpuBuffer::from_slice(ctx, "model dofs", &dofs)?,
             contacts: GpuBuffer::from_slice(ctx, "model contacts", &contacts)?,

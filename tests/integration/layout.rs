@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 
 use lift::gpu::layout::StructLayout;
 use lift::gpu::shader::compose_with;
+use lift::sim::kernels::StepPhysics;
 
 fn shader_root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("shaders")
@@ -28,9 +29,23 @@ fn rel(p: &Path) -> String {
     p.strip_prefix(shader_root()).unwrap().to_string_lossy().replace('\\', "/")
 }
 
+/// The step kernel's body is generated per model at pipeline creation; here it is generated for
+/// t1_12dof (the sizes in sim/model_sizes.wgsl).
+fn generated_step() -> String {
+    let model = lift::robot::RobotModel::load("t1_12dof").unwrap();
+    lift::sim::codegen::step_env_wgsl(&lift::sim::codegen::Topology::of(&model))
+}
+
 fn compose_from_disk(path: &str) -> String {
     let root = shader_root();
-    compose_with(path, &|p| std::fs::read_to_string(root.join(p)).ok()).unwrap_or_else(|e| panic!("{e}"))
+    compose_with(path, &|p| {
+        if p == StepPhysics::GENERATED {
+            Some(generated_step())
+        } else {
+            std::fs::read_to_string(root.join(p)).ok()
+        }
+    })
+    .unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn parse(path: &str) -> naga::Module {
@@ -81,6 +96,9 @@ fn includes(path: &str, out: &mut Vec<String>) {
     for line in text.lines() {
         if let Some(inc) = line.trim().strip_prefix("//!include ") {
             let inc = inc.trim().to_string();
+            if inc == StepPhysics::GENERATED {
+                continue;
+            }
             if !out.contains(&inc) {
                 out.push(inc.clone());
                 includes(&inc, out);

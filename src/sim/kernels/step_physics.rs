@@ -7,6 +7,7 @@ use crate::gpu::layout::KernelInfo;
 use crate::gpu::shader::{compose_with, raw};
 use crate::gpu::{Binding, ComputeKernel, GpuBuffer, GpuContext, GpuError, uniform_buffer, workgroups_for};
 use crate::gpu_struct;
+use crate::sim::codegen::{Topology, step_env_wgsl};
 use crate::sim::config::SimConfig;
 use crate::sim::model::{ModelBuffers, ModelSizes};
 use crate::sim::state::SimState;
@@ -78,11 +79,17 @@ impl StepPhysics {
         KernelInfo { shader: Self::SHADER, entry: Self::ENTRY, workgroup_size: [Self::WORKGROUP_SIZE, 1, 1] }
     }
 
-    /// The kernel's WGSL specialised to `sizes`.
-    pub fn source(sizes: &ModelSizes) -> Result<String, GpuError> {
-        let generated = sizes.wgsl();
-        compose_with(Self::SHADER, &|p| {
-            if p == "sim/model_sizes.wgsl" { Some(generated.clone()) } else { raw(p).map(str::to_string) }
+    /// The include that `source` replaces with the step generated for the model's tree.
+    pub const GENERATED: &'static str = "sim/step_generated.wgsl";
+
+    /// The kernel's WGSL specialised to a model: its sizes and the step generated for its tree.
+    pub fn source(sizes: &ModelSizes, topology: &Topology) -> Result<String, GpuError> {
+        let consts = sizes.wgsl();
+        let step = step_env_wgsl(topology);
+        compose_with(Self::SHADER, &|p| match p {
+            "sim/model_sizes.wgsl" => Some(consts.clone()),
+            Self::GENERATED => Some(step.clone()),
+            _ => raw(p).map(str::to_string),
         })
     }
 
@@ -93,7 +100,7 @@ impl StepPhysics {
         config: &SimConfig,
         terrain: &Terrain,
     ) -> Result<Self, GpuError> {
-        let source = Self::source(&model.sizes)?;
+        let source = Self::source(&model.sizes, &model.topology)?;
         let kernel = ComputeKernel::from_source(
             ctx,
             Self::SHADER,
