@@ -1,5 +1,6 @@
-//! Criterion bench of the quaternion-integration smoke kernel: elements/s on the chosen adapter
-//! (`LIFT_ADAPTER`, default auto). `lift bench quat` runs the same code and prints JSON.
+//! Criterion benches of the kernels on the chosen adapter (`LIFT_ADAPTER`, default auto):
+//! the quaternion-integration smoke kernel (`lift bench quat` prints the same as JSON) and the
+//! simulator's control step (`lift bench sim`), in env-steps (10 physics steps each).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use lift::bench::sample_quats;
@@ -21,5 +22,30 @@ fn bench(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench);
+fn bench_sim(c: &mut Criterion) {
+    use lift::robot::RobotModel;
+    use lift::sim::{SimConfig, Simulator, Terrain};
+    let ctx = GpuContext::from_env().expect("an adapter (install mesa-vulkan-drivers for the CPU one)");
+    let mut group = c.benchmark_group(format!("sim_control_step/{}", ctx.summary.name));
+    group.sample_size(10);
+    for robot in ["t1_12dof", "g1_29dof"] {
+        let model = RobotModel::load(robot).unwrap();
+        let q = model.keyframes.first().map_or_else(|| model.zero_q(), |k| k.q.clone());
+        for n in [1024usize, 4096] {
+            let sim =
+                Simulator::new(&ctx, model.clone(), SimConfig::default(), Terrain::default(), n).unwrap();
+            sim.reset_all_to(&ctx, &q).unwrap();
+            group.throughput(Throughput::Elements(n as u64));
+            group.bench_function(format!("{robot}/envs={n}"), |b| {
+                b.iter(|| {
+                    sim.step(&ctx, 1);
+                    ctx.wait_idle().unwrap();
+                })
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench, bench_sim);
 criterion_main!(benches);

@@ -1,5 +1,5 @@
-// StepPhysics: advance every env by `params.substeps` physics steps of `dt` in one dispatch (the
-// host sets 1 and dispatches once per physics step: see docs/contact.md). Invocation `env`
+// StepPhysics: advance every env by `params.substeps` physics steps of `dt` (one control step)
+// in one dispatch; the env's state stays in registers between substeps. Invocation `env`
 // simulates env `env`: forward kinematics, RNEA bias, CRBA + tree-sparse LTDL, PD actuation
 // with implicit joint damping and smooth friction loss, and a velocity-level soft-constraint
 // solver (projected Gauss-Seidel on the Delassus matrix J M^-1 J^T of contact normal + 2

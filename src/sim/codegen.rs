@@ -114,8 +114,7 @@ impl Topology {
     }
 }
 
-/// A solver row: its dofs (ascending, closed under dof ancestors) and, for a joint limit, the
-/// actuator it belongs to.
+/// A solver row: the dofs its Jacobian row can touch (ascending, closed under dof ancestors).
 struct Row {
     support: Vec<usize>,
 }

@@ -1,5 +1,6 @@
 //! `StepPhysics` (`shaders/sim/step_physics.wgsl`): one control step of every env, entirely on
-//! the device, as `substeps` dispatches of one physics step each in one compute pass.
+//! the device: one dispatch runs all `substeps` physics steps of every env, with each env's state
+//! held in registers between substeps (the step body is generated per model: `sim::codegen`).
 
 use bytemuck::{Pod, Zeroable};
 
@@ -67,7 +68,6 @@ pub struct StepPhysics {
     _params: wgpu::Buffer,
     _terrain: GpuBuffer<f32>,
     num_envs: usize,
-    substeps: u32,
 }
 
 impl StepPhysics {
@@ -122,11 +122,7 @@ impl StepPhysics {
         let terrain_buf = GpuBuffer::from_slice(ctx, "terrain heights", &samples)?;
         let p = SimParams {
             num_envs: state.num_envs as u32,
-            // One physics step per dispatch, `config.substeps` dispatches per control step in the
-            // same pass (see docs/contact.md: lavapipe produced NaNs with the in-kernel substep
-            // loop and friction-loss rows; the per-dispatch split is exact and costs one state
-            // reload per physics step).
-            substeps: 1,
+            substeps: config.substeps,
             solver_iterations: config.solver_iterations,
             terrain_kind: kind,
             gravity: [config.gravity[0] as f32, config.gravity[1] as f32, config.gravity[2] as f32, 0.0],
@@ -159,20 +155,11 @@ impl StepPhysics {
                 state.aux.raw(),
             ],
         )?;
-        Ok(Self {
-            kernel,
-            group,
-            _params: params,
-            _terrain: terrain_buf,
-            num_envs: state.num_envs,
-            substeps: config.substeps,
-        })
+        Ok(Self { kernel, group, _params: params, _terrain: terrain_buf, num_envs: state.num_envs })
     }
 
     /// Record one control step (`substeps` physics steps) for all envs.
     pub fn encode(&self, pass: &mut wgpu::ComputePass<'_>) {
-        for _ in 0..self.substeps {
-            self.kernel.dispatch(pass, &self.group, workgroups_for(self.num_envs, Self::WORKGROUP_SIZE));
-        }
+        self.kernel.dispatch(pass, &self.group, workgroups_for(self.num_envs, Self::WORKGROUP_SIZE));
     }
 }
