@@ -110,3 +110,45 @@ pub fn sim(
         physics_steps_per_second: Some((num_envs * steps) as f64 * config.substeps as f64 / seconds),
     })
 }
+
+/// Task throughput: `steps` control steps of `num_envs` envs of `config` (simulator, task
+/// kernels, auto-resets) with fixed uniformly random actions on the device.
+pub fn env(
+    ctx: &GpuContext,
+    config: &crate::envs::TaskConfig,
+    num_envs: usize,
+    steps: usize,
+) -> Result<BenchReport, crate::envs::EnvError> {
+    use crate::envs::VecEnv;
+    let mut env = VecEnv::new(ctx, config.clone(), num_envs)?;
+    env.reset(ctx, 1)?;
+    let actions: Vec<f32> = (0..env.actions.len() as u32)
+        .map(|i| 2.0 * crate::envs::rng::uniform4([i, 0, 5, 0])[0] - 1.0)
+        .collect();
+    env.write_actions(ctx, &actions)?;
+    env.step(ctx, 2);
+    ctx.wait_idle()?;
+    let t = Instant::now();
+    let mut done = 0;
+    while done < steps {
+        let k = 10.min(steps - done);
+        env.step(ctx, k);
+        done += k;
+    }
+    ctx.wait_idle()?;
+    let seconds = t.elapsed().as_secs_f64();
+    Ok(BenchReport {
+        bench: format!("env/{}", config.name),
+        adapter: ctx.summary.name.clone(),
+        adapter_type: ctx.summary.device_type.clone(),
+        backend: ctx.summary.backend.clone(),
+        size: num_envs,
+        items_per_rep: num_envs as u64,
+        reps: steps,
+        seconds,
+        items_per_second: (num_envs * steps) as f64 / seconds,
+        physics_steps_per_second: Some(
+            (num_envs * steps * env.sim.config.substeps as usize) as f64 / seconds,
+        ),
+    })
+}

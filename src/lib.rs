@@ -1,8 +1,10 @@
 //! lift: a GPU-compute engine for humanoid reinforcement learning (the LIFT pipeline) on wgpu.
 //!
-//! Layers, each using only those below it (DESIGN.md): `sim` → `robot`, with `gpu` under `sim`.
+//! Layers, each using only those below it (DESIGN.md): `envs` → `sim` → `robot`, with `gpu`
+//! under `envs` and `sim`.
 
 pub mod bench;
+pub mod envs;
 pub mod gpu;
 pub mod robot;
 pub mod sim;
@@ -17,10 +19,15 @@ pub fn mirrored_structs() -> Vec<StructLayout> {
         sim::BodyParams::layout(),
         sim::DofParams::layout(),
         sim::ContactParams::layout(),
+        envs::t1_lowdim::TaskParams::layout(),
+        envs::t1_lowdim::FrameParams::layout(),
+        envs::t1_lowdim::JointParams::layout(),
     ]
 }
 
 /// Every kernel's shader, entry point and host-side workgroup size, for the naga layout test.
 pub fn kernels() -> Vec<KernelInfo> {
-    vec![sim::kernels::IntegrateQuat::info(), sim::kernels::StepPhysics::info()]
+    let mut k = vec![sim::kernels::IntegrateQuat::info(), sim::kernels::StepPhysics::info()];
+    k.extend(envs::t1_lowdim::T1LowDimKernels::infos());
+    k
 }

@@ -25,6 +25,7 @@
 //!include common/quat.wgsl
 //!include common/model_types.wgsl
 //!include common/spatial.wgsl
+//!include common/terrain.wgsl
 
 struct SimParams {
     num_envs: u32,
@@ -77,7 +78,6 @@ const A_ACT: u32 = 1u + NV;
 const A_CFORCE: u32 = 1u + NV + NU;
 const A_LAMBDA: u32 = 1u + NV + NU + 3u * NC;
 
-const TERRAIN_PLANE: u32 = 0u;
 // Velocity scale of the smooth friction-loss law (rad/s or m/s).
 const FRICTION_VEL: f32 = 0.05;
 
@@ -93,27 +93,7 @@ fn aux_idx(slot: u32) -> u32 {
 
 // Terrain height and unit normal under (x, y).
 fn terrain_height(x: f32, y: f32) -> vec4<f32> {
-    let base = params.hf_origin.z;
-    if (params.terrain_kind == TERRAIN_PLANE) {
-        return vec4<f32>(0.0, 0.0, 1.0, base);
-    }
-    let nx = params.hf_nx;
-    let ny = params.hf_ny;
-    let cell = params.hf_cell;
-    let gx = clamp((x - params.hf_origin.x) / cell, 0.0, f32(nx - 1u) - 1e-4);
-    let gy = clamp((y - params.hf_origin.y) / cell, 0.0, f32(ny - 1u) - 1e-4);
-    let ix = u32(floor(gx));
-    let iy = u32(floor(gy));
-    let fx = gx - f32(ix);
-    let fy = gy - f32(iy);
-    let h00 = terrain[iy * nx + ix];
-    let h10 = terrain[iy * nx + ix + 1u];
-    let h01 = terrain[(iy + 1u) * nx + ix];
-    let h11 = terrain[(iy + 1u) * nx + ix + 1u];
-    let h = mix(mix(h00, h10, fx), mix(h01, h11, fx), fy);
-    let dhdx = (mix(h10, h11, fy) - mix(h00, h01, fy)) / cell;
-    let dhdy = (mix(h01, h11, fx) - mix(h00, h10, fx)) / cell;
-    return vec4<f32>(normalize(vec3<f32>(-dhdx, -dhdy, 1.0)), base + h);
+    return terrain_at(params.terrain_kind, params.hf_nx, params.hf_ny, params.hf_cell, params.hf_origin, x, y);
 }
 
 //!include sim/step_generated.wgsl

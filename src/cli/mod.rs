@@ -1,6 +1,7 @@
 //! Command tree (clap derive). Each subcommand turns its flags into plain options and calls the
 //! library; output is human-readable text or, with `--json`, one JSON document on stdout.
 
+mod env;
 mod info;
 mod model;
 mod sim;
@@ -37,6 +38,9 @@ pub enum Command {
     /// The batched GPU simulator.
     #[command(subcommand)]
     Sim(sim::SimCommand),
+    /// Tasks (batched environments): list them, roll one out.
+    #[command(subcommand)]
+    Env(env::EnvCommand),
 }
 
 #[derive(Subcommand, Debug)]
@@ -52,6 +56,17 @@ pub enum BenchCommand {
         /// Timed dispatches.
         #[arg(long, default_value_t = 20)]
         reps: usize,
+    },
+    /// Task env-steps/s (simulator + observations, rewards, resets) next to the bare simulator.
+    Env {
+        /// Task name (`lift env list`).
+        task: String,
+        /// Comma-separated env counts.
+        #[arg(long, default_value = "1024", value_delimiter = ',')]
+        envs: Vec<usize>,
+        /// Timed control steps per env count.
+        #[arg(long, default_value_t = 50)]
+        steps: usize,
     },
     /// Seconds per AdamW update of a critic-sized MLP on each burn backend (backend choice).
     Train {
@@ -77,6 +92,24 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 50)]
         steps: usize,
     },
+}
+
+/// Write `body` to `path` atomically (temporary file + rename): an interrupted run never
+/// leaves a truncated file in place of a previous one.
+pub fn write_atomic(path: &std::path::Path, body: &[u8]) -> Result<()> {
+    use std::io::Write;
+    let mut tmp_name = path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
+    tmp_name.push(".tmp");
+    let tmp = path.with_file_name(tmp_name);
+    {
+        let mut f =
+            std::fs::File::create(&tmp).with_context(|| format!("--out {}: cannot create", tmp.display()))?;
+        f.write_all(body)?;
+        f.sync_all()?;
+    }
+    std::fs::rename(&tmp, path)
+        .with_context(|| format!("--out {}: cannot rename into place", path.display()))?;
+    Ok(())
 }
 
 /// Parse the `--adapter` value and create the device.
@@ -147,6 +180,10 @@ pub fn run() -> Result<()> {
             println!("{}", serde_json::to_string_pretty(&out)?);
             Ok(())
         }
+        Command::Bench(BenchCommand::Env { task, envs, steps }) => {
+            env::bench(&cli.adapter, &task, &envs, steps)
+        }
+        Command::Env(cmd) => env::run(&cli.adapter, cmd),
         Command::Model(cmd) => model::run(cmd),
         Command::Sim(cmd) => sim::run(&cli.adapter, cmd),
     }

@@ -1,8 +1,8 @@
 //! `lift sim rollout`.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use super::write_atomic;
 use anyhow::{Context, Result, bail};
 use clap::Subcommand;
 use serde::Serialize;
@@ -68,20 +68,6 @@ fn numbers(v: &serde_json::Value, file: &str, field: &str, len: usize) -> Result
                 .with_context(|| format!("{file}: {field} holds a non-number"))
         })
         .collect()
-}
-
-/// Write `lines` to `path` atomically (temporary file + rename).
-fn write_atomic(path: &Path, body: &[u8]) -> Result<()> {
-    let tmp = path.with_extension("jsonl.tmp");
-    {
-        let mut f =
-            std::fs::File::create(&tmp).with_context(|| format!("--out {}: cannot create", tmp.display()))?;
-        f.write_all(body)?;
-        f.sync_all()?;
-    }
-    std::fs::rename(&tmp, path)
-        .with_context(|| format!("--out {}: cannot rename into place", path.display()))?;
-    Ok(())
 }
 
 pub fn run(adapter: &str, cmd: SimCommand) -> Result<()> {

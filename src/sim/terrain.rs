@@ -66,7 +66,7 @@ impl Terrain {
     }
 
     /// The GPU encoding: kind, nx, ny, cell, origin (x, y, base) and the sample buffer contents.
-    pub(crate) fn gpu_fields(&self) -> (u32, u32, u32, f32, [f32; 3], Vec<f32>) {
+    pub fn gpu_fields(&self) -> (u32, u32, u32, f32, [f32; 3], Vec<f32>) {
         match self {
             Terrain::Plane { height } => (0, 1, 1, 1.0, [0.0, 0.0, *height as f32], vec![0.0]),
             Terrain::Heightfield { nx, ny, cell, origin, base, heights } => (

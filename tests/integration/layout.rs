@@ -6,6 +6,7 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
+use lift::envs::t1_lowdim::T1LowDimKernels;
 use lift::gpu::layout::StructLayout;
 use lift::gpu::shader::compose_with;
 use lift::sim::kernels::StepPhysics;
@@ -36,14 +37,19 @@ fn generated_step() -> String {
     lift::sim::codegen::step_env_wgsl(&lift::sim::codegen::Topology::of(&model))
 }
 
+/// The task kernels' forward kinematics, generated for t1_12dof and its sensor frames.
+fn generated_kinematics() -> String {
+    let model = lift::robot::RobotModel::load("t1_12dof").unwrap();
+    let (bodies, _) = lift::envs::t1_lowdim::frames(&model).unwrap();
+    lift::sim::codegen::kinematics_wgsl(&lift::sim::codegen::Topology::of(&model), &bodies)
+}
+
 fn compose_from_disk(path: &str) -> String {
     let root = shader_root();
-    compose_with(path, &|p| {
-        if p == StepPhysics::GENERATED {
-            Some(generated_step())
-        } else {
-            std::fs::read_to_string(root.join(p)).ok()
-        }
+    compose_with(path, &|p| match p {
+        StepPhysics::GENERATED => Some(generated_step()),
+        T1LowDimKernels::GENERATED => Some(generated_kinematics()),
+        _ => std::fs::read_to_string(root.join(p)).ok(),
     })
     .unwrap_or_else(|e| panic!("{e}"))
 }
@@ -96,7 +102,7 @@ fn includes(path: &str, out: &mut Vec<String>) {
     for line in text.lines() {
         if let Some(inc) = line.trim().strip_prefix("//!include ") {
             let inc = inc.trim().to_string();
-            if inc == StepPhysics::GENERATED {
+            if inc == StepPhysics::GENERATED || inc == T1LowDimKernels::GENERATED {
                 continue;
             }
             if !out.contains(&inc) {

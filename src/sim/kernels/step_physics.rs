@@ -158,6 +158,11 @@ impl StepPhysics {
         Ok(Self { kernel, group, _params: params, _terrain: terrain_buf, num_envs: state.num_envs })
     }
 
+    /// The heightfield samples the kernel reads (one element for a plane).
+    pub fn terrain_buffer(&self) -> &GpuBuffer<f32> {
+        &self._terrain
+    }
+
     /// Record one control step (`substeps` physics steps) for all envs.
     pub fn encode(&self, pass: &mut wgpu::ComputePass<'_>) {
         self.kernel.dispatch(pass, &self.group, workgroups_for(self.num_envs, Self::WORKGROUP_SIZE));

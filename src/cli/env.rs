@@ -1,0 +1,130 @@
+//! `lift env list|rollout` and `lift bench env`.
+
+use anyhow::{Context, Result, bail};
+use clap::Subcommand;
+use serde_json::json;
+
+use lift::envs::{REWARD_TERMS, TASKS, TaskConfig, VecEnv};
+
+use super::{context, write_atomic};
+
+#[derive(Subcommand, Debug)]
+pub enum EnvCommand {
+    /// The built-in tasks with their observation sizes.
+    List,
+    /// Step a task and write per-step observations, reward terms and done flags as JSONL.
+    Rollout {
+        /// Task name (`lift env list`).
+        task: String,
+        #[arg(long, default_value_t = 16)]
+        envs: usize,
+        #[arg(long, default_value_t = 100)]
+        steps: usize,
+        /// zero (all-zero actions: the default pose) or random (uniform in [−1, 1]).
+        #[arg(long, default_value = "zero")]
+        policy: String,
+        #[arg(long, default_value_t = 0)]
+        seed: u32,
+        /// Comma-separated envs to record (default: env 0).
+        #[arg(long, default_value = "0", value_delimiter = ',')]
+        record: Vec<usize>,
+        /// Output JSONL file (written atomically).
+        #[arg(long)]
+        out: std::path::PathBuf,
+    },
+}
+
+pub fn run(adapter: &str, cmd: EnvCommand) -> Result<()> {
+    match cmd {
+        EnvCommand::List => {
+            for name in TASKS {
+                let c = TaskConfig::preset(name)?;
+                let (o, p, w) = c.dims();
+                println!(
+                    "{name:<32} robot {:<9} actor obs {o:>3}  privileged {p:>3}  wm state {w:>2}  terrain {:?}",
+                    c.robot, c.terrain
+                );
+            }
+            Ok(())
+        }
+        EnvCommand::Rollout { task, envs, steps, policy, seed, record, out } => {
+            if envs == 0 || steps == 0 {
+                bail!("--envs and --steps must be >= 1");
+            }
+            if let Some(e) = record.iter().find(|&&e| e >= envs) {
+                bail!("--record: env {e} out of range (--envs {envs})");
+            }
+            let random = match policy.as_str() {
+                "zero" => false,
+                "random" => true,
+                p => bail!("--policy: unknown `{p}` (expected zero or random)"),
+            };
+            let config = TaskConfig::preset(&task)?;
+            let ctx = context(adapter)?;
+            let mut env = VecEnv::new(&ctx, config, envs).context("creating the task")?;
+            env.reset(&ctx, seed)?;
+            let mut body = Vec::new();
+            let (mut episodes, mut falls) = (0usize, 0usize);
+            for t in 0..steps {
+                let actions: Vec<f32> = if random {
+                    (0..env.actions.len() as u32)
+                        .map(|i| 2.0 * lift::envs::rng::uniform4([i, t as u32, seed, 0xac7])[0] - 1.0)
+                        .collect()
+                } else {
+                    vec![0.0; env.actions.len()]
+                };
+                env.write_actions(&ctx, &actions)?;
+                env.step(&ctx, 1);
+                let rows = env.read(&ctx)?;
+                episodes += rows.iter().filter(|r| r.terminated || r.truncated).count();
+                falls += rows.iter().filter(|r| r.terminated).count();
+                for &e in &record {
+                    let r = &rows[e];
+                    let terms: serde_json::Map<String, serde_json::Value> =
+                        REWARD_TERMS.iter().zip(&r.terms).map(|(k, v)| (k.to_string(), json!(v))).collect();
+                    let line = json!({
+                        "step": t, "env": e, "reward": r.reward, "terminated": r.terminated,
+                        "truncated": r.truncated, "terms": terms, "next_obs": r.next_obs,
+                        "next_privileged": r.next_privileged, "next_wm_state": r.next_wm_state,
+                        "obs": r.obs,
+                    });
+                    body.extend_from_slice(line.to_string().as_bytes());
+                    body.push(b'\n');
+                }
+            }
+            write_atomic(&out, &body)?;
+            eprintln!(
+                "{task}: {steps} steps × {envs} envs, {episodes} episodes ended ({falls} terminated), wrote {}",
+                out.display()
+            );
+            Ok(())
+        }
+    }
+}
+
+pub fn bench(adapter: &str, task: &str, envs: &[usize], steps: usize) -> Result<()> {
+    let config = TaskConfig::preset(task)?;
+    let ctx = context(adapter)?;
+    let model = lift::robot::RobotModel::load(&config.robot)?;
+    let sim_config = lift::sim::SimConfig { friction: config.nominal_friction, ..Default::default() };
+    let mut out = Vec::new();
+    for &n in envs {
+        if n == 0 || steps == 0 {
+            bail!("--envs and --steps must be positive");
+        }
+        let e =
+            lift::bench::env(&ctx, &config, n, steps).with_context(|| format!("bench env at {n} envs"))?;
+        let s = lift::bench::sim(&ctx, &model, &sim_config, n, steps)
+            .with_context(|| format!("bench sim at {n} envs"))?;
+        let overhead = s.items_per_second / e.items_per_second - 1.0;
+        eprintln!(
+            "{n:>6} envs: task {:>10.0} env-steps/s, bare simulator {:>10.0}: task overhead {:.1} %",
+            e.items_per_second,
+            s.items_per_second,
+            100.0 * overhead
+        );
+        out.push(json!({ "env": e, "sim": s, "task_overhead": overhead }));
+    }
+    println!("{}", serde_json::to_string_pretty(&out)?);
+    Ok(())
+}

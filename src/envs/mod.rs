@@ -1,0 +1,24 @@
+//! Tasks on the device: the LIFT T1 12-DoF joystick tasks (pretraining and finetune variants,
+//! flat and rough), batched as `VecEnv` over the simulator. docs/tasks.md.
+
+pub mod reference;
+pub mod rng;
+pub mod t1_lowdim;
+pub mod task;
+mod vec_env;
+
+pub use task::{CommandMode, REWARD_TERMS, TASKS, TaskConfig, Termination, TerrainKind, Variant};
+pub use vec_env::{EnvStep, VecEnv, rough_terrain};
+
+/// Errors of task setup and use; each names the task, field, file or flag at fault.
+#[derive(Debug, thiserror::Error)]
+pub enum EnvError {
+    #[error("{0}")]
+    Config(String),
+    #[error(transparent)]
+    Model(#[from] crate::robot::ModelError),
+    #[error(transparent)]
+    Sim(#[from] crate::sim::SimError),
+    #[error(transparent)]
+    Gpu(#[from] crate::gpu::GpuError),
+}

@@ -1,0 +1,273 @@
+//! CPU f64 oracle of the T1 low-dim task kernel (`shaders/envs/t1_lowdim.wgsl`): the
+//! observation rows, reward terms, reward and termination of one env in a given state, written
+//! from the task definitions (TASKS_REFERENCE.md §1-2) on `robot::dynamics`. Noise-free: tests
+//! run the kernel with observation noise off and check the noise bounds separately.
+
+use std::f64::consts::PI;
+
+use glam::{DMat3, DVec3};
+
+use crate::robot::RobotModel;
+use crate::robot::dynamics::forward_kinematics;
+use crate::sim::Terrain;
+
+use super::task::{TaskConfig, Termination, Variant};
+
+/// One env as the task kernel sees it before `post_step`.
+#[derive(Clone, Debug)]
+pub struct TaskInput {
+    pub q: Vec<f64>,
+    pub v: Vec<f64>,
+    /// The last substep's generalized accelerations and actuator forces (sim outputs).
+    pub qacc: Vec<f64>,
+    pub tau: Vec<f64>,
+    /// The simulator flagged this env (non-finite state).
+    pub failed: bool,
+    pub command: [f64; 3],
+    pub frequency: f64,
+    /// Variant 0: (φL, φR); variant 1: (p, unused).
+    pub phase: [f64; 2],
+    pub air_time: [f64; 2],
+    pub last_action: Vec<f64>,
+    pub action: Vec<f64>,
+    /// Episode steps done before this one.
+    pub step: u32,
+}
+
+#[derive(Clone, Debug)]
+pub struct TaskOutput {
+    pub obs: Vec<f64>,
+    pub privileged: Vec<f64>,
+    pub wm_state: Vec<f64>,
+    pub terms: Vec<f64>,
+    pub reward: f64,
+    pub terminated: bool,
+    pub truncated: bool,
+}
+
+fn wrap(x: f64) -> f64 {
+    (x + PI) % (2.0 * PI) - PI
+}
+
+fn nrm(x: f64, lo: f64, hi: f64) -> f64 {
+    2.0 * (x - lo) / (hi - lo) - 1.0
+}
+
+/// Element (row, col) of a rotation matrix.
+fn at(m: &DMat3, row: usize, col: usize) -> f64 {
+    m.col(col)[row]
+}
+
+fn yaw(m: &DMat3) -> f64 {
+    at(m, 1, 0).atan2(at(m, 0, 0))
+}
+
+fn roll(m: &DMat3) -> f64 {
+    at(m, 2, 1).atan2(at(m, 2, 2))
+}
+
+/// Do two oriented boxes (centre, world_from_box, half sizes) overlap? Separating axes.
+pub fn boxes_overlap(ca: DVec3, ra: &DMat3, ha: DVec3, cb: DVec3, rb: &DMat3, hb: DVec3) -> bool {
+    let t = cb - ca;
+    let mut axes = Vec::with_capacity(15);
+    for i in 0..3 {
+        axes.push(ra.col(i));
+        axes.push(rb.col(i));
+        for j in 0..3 {
+            axes.push(ra.col(i).cross(rb.col(j)));
+        }
+    }
+    let proj = |r: &DMat3, h: DVec3, a: DVec3| {
+        h.x * r.col(0).dot(a).abs() + h.y * r.col(1).dot(a).abs() + h.z * r.col(2).dot(a).abs()
+    };
+    axes.iter()
+        .filter(|a| a.length_squared() >= 1e-10)
+        .all(|&a| t.dot(a).abs() <= proj(ra, ha, a) + proj(rb, hb, a))
+}
+
+/// The kernel's outputs for one env, noise-free.
+pub fn evaluate(
+    config: &TaskConfig,
+    model: &RobotModel,
+    terrain: &Terrain,
+    dt: f64,
+    s: &TaskInput,
+) -> TaskOutput {
+    let default_q: Vec<f64> = {
+        let home = model.keyframe("home").expect("home keyframe");
+        model.actuated_q_indices().iter().map(|&i| home.q[i]).collect()
+    };
+    let kin = forward_kinematics(model, &s.q, Some(&s.v));
+    let site = |name: &str| model.frame(name).expect("site");
+    let (imu, lf, rf) = (site("imu"), site("left_foot"), site("right_foot"));
+    let r = kin.world_from_body[imu.body].rot;
+    let rt = r.transpose();
+    let off = imu.pose.trans;
+    let w_body = kin.body_velocity[imu.body].ang;
+    let gb = rt * DVec3::new(0.0, 0.0, -1.0);
+    let gyro = w_body;
+    let vb = rt * kin.point_velocity(imu.body, off);
+    let w_world = r * w_body;
+    let a0 = DVec3::new(s.qacc[0], s.qacc[1], s.qacc[2]);
+    let alpha = DVec3::new(s.qacc[3], s.qacc[4], s.qacc[5]);
+    let a_imu = a0 + r * (alpha.cross(off) + w_body.cross(w_body.cross(off)));
+    let acc = rt * (a_imu - DVec3::new(0.0, 0.0, -9.81));
+    let h = s.q[2];
+    let quat = [s.q[3], s.q[4], s.q[5], s.q[6]];
+    let mut contact = [0.0f64; 2];
+    for c in &model.contacts {
+        let p = kin.point_position(c.body, DVec3::from_array(c.pos));
+        let (th, n) = terrain.height_normal(p.x, p.y);
+        if (p.z - th) * n.z - c.radius < 0.0 {
+            contact[if c.body == lf.body { 0 } else { 1 }] = 1.0;
+        }
+    }
+    let foot = |f: &crate::robot::Frame| {
+        (
+            kin.point_position(f.body, f.pose.trans),
+            kin.world_from_body[f.body].rot,
+            kin.point_velocity(f.body, f.pose.trans),
+        )
+    };
+    let (pl, rl, vl) = foot(lf);
+    let (pr, rr, vr) = foot(rf);
+    let nu = model.nu();
+    let joint = |k: usize| {
+        let b = &model.bodies[model.actuated[k]];
+        (s.q[b.q_index], s.v[b.v_index], s.qacc[b.v_index], b.limit.unwrap_or((-1e3, 1e3)))
+    };
+    let c = s.command;
+    let moving = if (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt() > 0.01 { 1.0 } else { 0.0 };
+    let air = [s.air_time[0] + dt, s.air_time[1] + dt];
+    let p_gait =
+        if config.variant == Variant::SimFinetune { (s.phase[0] + s.frequency * dt) % 1.0 } else { 0.0 };
+
+    // Reward terms.
+    let sigma = config.tracking_sigma;
+    let mut t = vec![0.0; 23];
+    t[0] = 1.0;
+    t[1] = (-(c[0] - vb.x).powi(2) / sigma).exp();
+    t[2] = (-(c[1] - vb.y).powi(2) / sigma).exp();
+    t[3] = (-(c[2] - gyro.z).powi(2) / sigma).exp();
+    let half = 0.5 * config.swing_period;
+    let window = |x: f64, centre: f64, free: f64| if (x - centre).abs() < half { free } else { 0.0 };
+    let (free_l, free_r) = (1.0 - contact[0], 1.0 - contact[1]);
+    match config.variant {
+        Variant::Joystick => {
+            let g = (s.phase[0] + PI) % (2.0 * PI) / (2.0 * PI);
+            t[4] = (window(g, 0.25, free_l) + window(g, 0.75, free_r)) * moving;
+            t[5] = (h - config.base_height_target).powi(2);
+        }
+        Variant::SimFinetune => {
+            let gate = if s.frequency > 1e-8 { 1.0 } else { 0.0 };
+            t[4] = (window(p_gait, 0.25, free_l) + window(p_gait, 0.75, free_r)) * gate;
+            t[5] = (-0.1 * (h - config.base_height_target).abs()).exp();
+        }
+    }
+    let up = r.col(2);
+    t[6] = up.x * up.x + up.y * up.y;
+    for k in 0..nu {
+        let (qk, qd, qdd, (lo, hi)) = joint(k);
+        let tau = s.tau[k];
+        t[7] += tau * tau;
+        t[8] += (tau.abs() / model.actuators[k].torque_limit).clamp(0.0, 1.0).powi(2);
+        t[9] += (qd * tau).max(0.0);
+        t[12] += qd * qd;
+        t[13] += qdd * qdd;
+        t[15] += (s.action[k] - s.last_action[k]).powi(2);
+        let (mid, range) = (0.5 * (lo + hi), hi - lo);
+        if qk < mid - 0.475 * range || qk > mid + 0.475 * range {
+            t[16] += 1.0;
+        }
+    }
+    t[10] = vb.z * vb.z;
+    t[11] = gyro.x * gyro.x + gyro.y * gyro.y;
+    t[14] = s.qacc[..6].iter().map(|a| a * a).sum();
+    let bo = DVec3::from_array(config.foot_box_offset);
+    let hb = DVec3::from_array(config.foot_box_half);
+    t[17] = if boxes_overlap(pl + rl * bo, &rl, hb, pr + rr * bo, &rr, hb) { 1.0 } else { 0.0 };
+    t[18] = contact[0] * vl.length_squared() + contact[1] * vr.length_squared();
+    t[19] = roll(&rl).powi(2) + roll(&rr).powi(2);
+    let (yl, yr, yb) = (yaw(&rl), yaw(&rr), yaw(&r));
+    t[20] = wrap(yr - yl).powi(2);
+    t[21] = wrap(yb - 0.5 * (yl + yr)).powi(2);
+    let d = (yb.cos() * (pl.y - pr.y) - yb.sin() * (pl.x - pr.x)).abs();
+    t[22] = (config.foot_distance_min - d).clamp(0.0, 0.1);
+    let scales = config.scale_vector().expect("valid scales");
+    let total: f64 = t.iter().zip(&scales).map(|(x, w)| x * *w as f64).sum();
+    let reward = (total * dt).clamp(0.0, 1e4);
+
+    // Termination.
+    let mut terminated = s.failed || up.z < 0.0;
+    if config.termination == Termination::Strict {
+        let b = config.strict_bounds;
+        let vw = r * vb;
+        let ww = r * gyro;
+        let mut healthy = h > b[0] && h < b[1];
+        healthy &= (0..3).all(|i| vw[i].abs() < b[2] && ww[i].abs() < b[2]);
+        let [w, x, y, z] = quat;
+        let roll_b = (2.0 * (w * x + y * z)).atan2(1.0 - 2.0 * (x * x + y * y));
+        let pitch_b = (2.0 * (w * y - z * x)).clamp(-1.0, 1.0).asin();
+        healthy &= roll_b.abs() < b[3] && pitch_b.abs() < b[3];
+        for k in 0..nu {
+            let (qk, qd, _, (lo, hi)) = joint(k);
+            healthy &= qk > 1.5 * lo && qk < 1.5 * hi && qd.abs() < 4.0 * model.actuators[k].velocity_limit;
+        }
+        terminated |= !healthy;
+    }
+    let truncated = !terminated && s.step + 1 >= config.episode_length;
+
+    // Observations.
+    let dq: Vec<f64> = (0..nu).map(|k| joint(k).0 - default_q[k]).collect();
+    let qd: Vec<f64> = (0..nu).map(|k| joint(k).1).collect();
+    let (obs, privileged, wm_state) = match config.variant {
+        Variant::Joystick => {
+            let mut o = Vec::with_capacity(47);
+            o.extend(gb.to_array());
+            o.extend(gyro.to_array());
+            o.extend(c);
+            o.extend([s.phase[0].cos() * moving, s.phase[0].sin() * moving]);
+            o.extend(&dq);
+            o.extend(qd.iter().map(|x| 0.1 * x));
+            o.extend(&s.last_action);
+            let mut p = o.clone();
+            p.extend(gyro.to_array());
+            p.extend(acc.to_array());
+            p.extend(gb.to_array());
+            p.extend(vb.to_array());
+            p.extend(w_world.to_array());
+            p.extend(&dq);
+            p.extend(&qd);
+            p.push(h);
+            p.extend(&s.tau);
+            p.extend(contact);
+            p.extend(vl.to_array());
+            p.extend(vr.to_array());
+            p.extend(air);
+            (o, p, Vec::new())
+        }
+        Variant::SimFinetune => {
+            let gate = if s.frequency > 1e-8 { moving } else { 0.0 };
+            let mut o = Vec::with_capacity(47);
+            o.extend(gb.to_array());
+            o.extend(gyro.to_array().map(|x| nrm(x, -1.5, 1.5)));
+            for k in 0..nu {
+                let (qk, _, _, (lo, hi)) = joint(k);
+                o.push(nrm(qk, lo - 0.25, hi + 0.25));
+            }
+            o.extend(qd.iter().map(|&x| nrm(x, -20.0, 20.0)));
+            o.extend(c);
+            o.push((2.0 * PI * p_gait).cos() * gate);
+            o.push((2.0 * PI * p_gait).sin() * gate);
+            o.extend(&s.action);
+            let mut p = o.clone();
+            p.extend(quat);
+            let mut w = p.clone();
+            p.extend([nrm(vb.x, -0.2, 2.5), nrm(vb.y, -0.5, 0.5), nrm(vb.z, -0.5, 1.0), nrm(h, 0.0, 0.8)]);
+            w.extend([nrm(vb.x, -0.2, 2.5), nrm(vb.y, -0.5, 0.5), nrm(vb.z, -0.5, 0.5), nrm(h, 0.0, 0.8)]);
+            w.extend([nrm(p_gait, 0.0, 1.0), nrm(s.frequency, 1.0, 2.0)]);
+            (o, p, w)
+        }
+    };
+    TaskOutput { obs, privileged, wm_state, terms: t, reward, terminated, truncated }
+}

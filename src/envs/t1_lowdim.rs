@@ -1,0 +1,418 @@
+//! Host side of `shaders/envs/t1_lowdim.wgsl`: the uniform and per-joint / per-frame twins, and
+//! the two kernels (`pre_step`, `post_step`) with their bind group over one `VecEnv`'s buffers.
+
+use bytemuck::{Pod, Zeroable};
+
+use crate::gpu::layout::KernelInfo;
+use crate::gpu::shader::{compose_with, raw};
+use crate::gpu::{Binding, ComputeKernel, GpuBuffer, GpuContext, GpuError, workgroups_for};
+use crate::gpu_struct;
+use crate::robot::RobotModel;
+use crate::sim::codegen::kinematics_wgsl;
+use crate::sim::{Simulator, Terrain};
+
+use super::EnvError;
+use super::task::{CommandMode, TaskConfig, Termination, Variant};
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct TaskParams {
+    pub num_envs: u32,
+    pub variant: u32,
+    pub episode_length: u32,
+    pub seed: u32,
+    pub flags: u32,
+    pub row: u32,
+    pub obs_dim: u32,
+    pub priv_dim: u32,
+    pub terrain_kind: u32,
+    pub hf_nx: u32,
+    pub hf_ny: u32,
+    pub hf_cell: f32,
+    pub dt: f32,
+    pub resample_steps: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub hf_origin: [f32; 4],
+    pub gravity: [f32; 4],
+    pub home_pos: [f32; 4],
+    pub home_quat: [f32; 4],
+    pub fixed_command: [f32; 4],
+    pub command_range: [f32; 4],
+    pub gait: [f32; 4],
+    pub push: [f32; 4],
+    pub noise: [f32; 4],
+    pub reward: [f32; 4],
+    pub dr_friction: [f32; 4],
+    pub dr_mass: [f32; 4],
+    pub dr_gain: [f32; 4],
+    pub dr_misc: [f32; 4],
+    pub reset: [f32; 4],
+    pub reset2: [f32; 4],
+    pub foot_box: [f32; 4],
+    pub foot_box_offset: [f32; 4],
+    pub strict: [f32; 4],
+}
+gpu_struct!(TaskParams {
+    num_envs,
+    variant,
+    episode_length,
+    seed,
+    flags,
+    row,
+    obs_dim,
+    priv_dim,
+    terrain_kind,
+    hf_nx,
+    hf_ny,
+    hf_cell,
+    dt,
+    resample_steps,
+    _pad0,
+    _pad1,
+    hf_origin,
+    gravity,
+    home_pos,
+    home_quat,
+    fixed_command,
+    command_range,
+    gait,
+    push,
+    noise,
+    reward,
+    dr_friction,
+    dr_mass,
+    dr_gain,
+    dr_misc,
+    reset,
+    reset2,
+    foot_box,
+    foot_box_offset,
+    strict
+});
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct FrameParams {
+    pub offset: [f32; 4],
+    pub role: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+}
+gpu_struct!(FrameParams { offset, role, _pad0, _pad1, _pad2 });
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct JointParams {
+    pub default_q: f32,
+    pub lower: f32,
+    pub upper: f32,
+    pub torque_limit: f32,
+    pub velocity_limit: f32,
+    pub action_scale: f32,
+    pub q_index: u32,
+    pub v_index: u32,
+    pub ankle: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+}
+gpu_struct!(JointParams {
+    default_q,
+    lower,
+    upper,
+    torque_limit,
+    velocity_limit,
+    action_scale,
+    q_index,
+    v_index,
+    ankle,
+    _pad0,
+    _pad1,
+    _pad2
+});
+
+pub const FLAG_NOISE: u32 = 1;
+pub const FLAG_PUSH: u32 = 2;
+pub const FLAG_DR: u32 = 4;
+pub const FLAG_STRICT: u32 = 8;
+pub const FLAG_FIXED_COMMAND: u32 = 16;
+pub const FLAG_FORCE_RESET: u32 = 32;
+
+pub const FRAME_IMU: u32 = 0;
+pub const FRAME_LEFT_FOOT: u32 = 1;
+pub const FRAME_RIGHT_FOOT: u32 = 2;
+pub const FRAME_LEFT_CONTACT: u32 = 3;
+pub const FRAME_RIGHT_CONTACT: u32 = 4;
+
+/// Task-state slots per env (as the shader's T_* constants); counters are u32 bit patterns.
+pub const T_STEP: usize = 0;
+pub const T_CMD: usize = 2;
+pub const T_FREQ: usize = 5;
+pub const T_PHASE: usize = 6;
+pub const T_PUSH_INTERVAL: usize = 8;
+pub const T_AIR: usize = 10;
+pub const T_LAST_ACT: usize = 13;
+
+pub fn task_slots(nu: usize) -> usize {
+    T_LAST_ACT + nu
+}
+
+fn v4(a: [f64; 3], w: f64) -> [f32; 4] {
+    [a[0] as f32, a[1] as f32, a[2] as f32, w as f32]
+}
+
+fn pair(a: [f64; 2], b: [f64; 2]) -> [f32; 4] {
+    [a[0] as f32, a[1] as f32, b[0] as f32, b[1] as f32]
+}
+
+/// The sensor frames of a T1 low-dim task: imu, left and right foot sites, then every contact
+/// point (role left/right by the foot body it hangs on). Returns (bodies, params).
+pub fn frames(model: &RobotModel) -> Result<(Vec<usize>, Vec<FrameParams>), EnvError> {
+    let site = |name: &str| {
+        model.frame(name).ok_or_else(|| {
+            EnvError::Config(format!(
+                "robot `{}`: the task needs a site named `{name}` ([[site]])",
+                model.name
+            ))
+        })
+    };
+    let (imu, lf, rf) = (site("imu")?, site("left_foot")?, site("right_foot")?);
+    if model.bodies[imu.body].parent.is_some() {
+        return Err(EnvError::Config(format!(
+            "robot `{}`: site `imu` must be on the floating root body (the accelerometer uses the base acceleration)",
+            model.name
+        )));
+    }
+    let mut bodies = Vec::new();
+    let mut out = Vec::new();
+    for (f, role) in [(imu, FRAME_IMU), (lf, FRAME_LEFT_FOOT), (rf, FRAME_RIGHT_FOOT)] {
+        bodies.push(f.body);
+        out.push(FrameParams {
+            offset: v4(f.pose.trans.to_array(), 0.0),
+            role,
+            _pad0: 0,
+            _pad1: 0,
+            _pad2: 0,
+        });
+    }
+    for c in &model.contacts {
+        let role = if c.body == lf.body {
+            FRAME_LEFT_CONTACT
+        } else if c.body == rf.body {
+            FRAME_RIGHT_CONTACT
+        } else {
+            return Err(EnvError::Config(format!(
+                "robot `{}`: contact `{}` is on neither foot (the task's foot contacts)",
+                model.name, c.name
+            )));
+        };
+        bodies.push(c.body);
+        out.push(FrameParams { offset: v4(c.pos, c.radius), role, _pad0: 0, _pad1: 0, _pad2: 0 });
+    }
+    Ok((bodies, out))
+}
+
+/// Per-joint task constants, action order.
+pub fn joint_params(model: &RobotModel, default_q: &[f64], action_scale: f64) -> Vec<JointParams> {
+    model
+        .actuated
+        .iter()
+        .zip(&model.actuators)
+        .enumerate()
+        .map(|(k, (&b, a))| {
+            let body = &model.bodies[b];
+            let (lower, upper) = body.limit.unwrap_or((-1e3, 1e3));
+            JointParams {
+                default_q: default_q[k] as f32,
+                lower: lower as f32,
+                upper: upper as f32,
+                torque_limit: a.torque_limit as f32,
+                velocity_limit: a.velocity_limit as f32,
+                action_scale: action_scale as f32,
+                q_index: body.q_index as u32,
+                v_index: body.v_index as u32,
+                ankle: body.joint_name.to_ascii_lowercase().contains("ankle") as u32,
+                _pad0: 0,
+                _pad1: 0,
+                _pad2: 0,
+            }
+        })
+        .collect()
+}
+
+/// The uniform for `config` (seed and force-reset are set per submit).
+pub fn task_params(
+    config: &TaskConfig,
+    model: &RobotModel,
+    terrain: &Terrain,
+    num_envs: usize,
+    dt: f64,
+    gravity: [f64; 3],
+) -> Result<TaskParams, EnvError> {
+    let home = model.keyframe("home").ok_or_else(|| {
+        EnvError::Config(format!("robot `{}`: the task needs a `home` keyframe", model.name))
+    })?;
+    let (obs, privileged, wm) = config.dims();
+    let (kind, nx, ny, cell, origin, _) = terrain.gpu_fields();
+    let mut flags = 0;
+    for (on, f) in [
+        (config.noise, FLAG_NOISE),
+        (config.push, FLAG_PUSH),
+        (config.domain_randomization, FLAG_DR),
+        (config.termination == Termination::Strict, FLAG_STRICT),
+        (config.command == CommandMode::Fixed, FLAG_FIXED_COMMAND),
+    ] {
+        if on {
+            flags |= f;
+        }
+    }
+    let r = &config.randomization;
+    let q = &home.q;
+    Ok(TaskParams {
+        num_envs: num_envs as u32,
+        variant: match config.variant {
+            Variant::Joystick => 0,
+            Variant::SimFinetune => 1,
+        },
+        episode_length: config.episode_length,
+        seed: 0,
+        flags,
+        row: (obs + privileged + wm) as u32,
+        obs_dim: obs as u32,
+        priv_dim: privileged as u32,
+        terrain_kind: kind,
+        hf_nx: nx,
+        hf_ny: ny,
+        hf_cell: cell,
+        dt: dt as f32,
+        resample_steps: config.resample_steps,
+        _pad0: 0,
+        _pad1: 0,
+        hf_origin: [origin[0], origin[1], origin[2], 0.0],
+        gravity: v4(gravity, 0.0),
+        home_pos: v4([q[0], q[1], q[2]], 0.0),
+        home_quat: [q[3] as f32, q[4] as f32, q[5] as f32, q[6] as f32],
+        fixed_command: v4(config.fixed_command, 0.0),
+        command_range: v4(config.command_range, config.zero_command_probability),
+        gait: pair(config.gait_frequency, [0.0, 0.0]),
+        push: pair(config.push_interval_s, config.push_magnitude),
+        noise: config.noise_scales.map(|x| x as f32),
+        reward: [
+            config.tracking_sigma as f32,
+            config.base_height_target as f32,
+            config.swing_period as f32,
+            config.foot_distance_min as f32,
+        ],
+        dr_friction: pair(r.floor_friction, r.frictionloss_scale),
+        dr_mass: pair(r.link_mass_scale, r.trunk_added_mass),
+        dr_gain: pair(r.kp_scale, r.damping_scale),
+        dr_misc: pair(r.armature_scale, r.ankle_damping_scale),
+        reset: pair([config.reset_xy, config.reset_yaw], config.reset_joint_scale),
+        reset2: [
+            config.reset_base_velocity as f32,
+            r.initial_joint_offset as f32,
+            config.nominal_friction as f32,
+            0.0,
+        ],
+        foot_box: v4(config.foot_box_half, 0.0),
+        foot_box_offset: v4(config.foot_box_offset, 0.0),
+        strict: config.strict_bounds.map(|x| x as f32),
+    })
+}
+
+/// The device buffers of one `VecEnv` that the task kernels bind (besides the simulator's).
+pub struct TaskBuffers<'a> {
+    pub frames: &'a GpuBuffer<FrameParams>,
+    pub joints: &'a GpuBuffer<JointParams>,
+    pub task: &'a GpuBuffer<f32>,
+    pub actions: &'a GpuBuffer<f32>,
+    pub cur: &'a GpuBuffer<f32>,
+    pub next: &'a GpuBuffer<f32>,
+    pub rdone: &'a GpuBuffer<f32>,
+    pub terms: &'a GpuBuffer<f32>,
+    pub scales: &'a GpuBuffer<f32>,
+}
+
+/// `pre_step` and `post_step` with their bind groups (built once).
+pub struct T1LowDimKernels {
+    pre: ComputeKernel,
+    post: ComputeKernel,
+    pre_group: wgpu::BindGroup,
+    post_group: wgpu::BindGroup,
+    num_envs: usize,
+}
+
+impl T1LowDimKernels {
+    pub const WORKGROUP_SIZE: u32 = 64;
+    pub const SHADER: &'static str = "envs/t1_lowdim.wgsl";
+    /// The include replaced by the forward kinematics generated for the model's frames.
+    pub const GENERATED: &'static str = "envs/kinematics_generated.wgsl";
+
+    pub fn infos() -> Vec<KernelInfo> {
+        ["pre_step", "post_step"]
+            .into_iter()
+            .map(|entry| KernelInfo {
+                shader: Self::SHADER,
+                entry,
+                workgroup_size: [Self::WORKGROUP_SIZE, 1, 1],
+            })
+            .collect()
+    }
+
+    /// The kernel source for a model and its frame bodies.
+    pub fn source(sim: &Simulator, frame_bodies: &[usize]) -> Result<String, GpuError> {
+        let consts = sim.buffers.sizes.wgsl();
+        let kin = kinematics_wgsl(&sim.buffers.topology, frame_bodies);
+        compose_with(Self::SHADER, &|p| match p {
+            "sim/model_sizes.wgsl" => Some(consts.clone()),
+            Self::GENERATED => Some(kin.clone()),
+            _ => raw(p).map(str::to_string),
+        })
+    }
+
+    pub fn new(
+        ctx: &GpuContext,
+        sim: &Simulator,
+        frame_bodies: &[usize],
+        params: &wgpu::Buffer,
+        b: &TaskBuffers<'_>,
+    ) -> Result<Self, GpuError> {
+        let source = Self::source(sim, frame_bodies)?;
+        use Binding::{ReadOnly as R, ReadWrite as W, Uniform as U};
+        let layout = [U, R, R, R, R, W, W, W, W, W, R, W, W, W, W, R];
+        let pre = ComputeKernel::from_source(ctx, Self::SHADER, &source, "pre_step", &layout)?;
+        let post = ComputeKernel::from_source(ctx, Self::SHADER, &source, "post_step", &layout)?;
+        let st = &sim.state;
+        let buffers = [
+            params,
+            sim.buffers.bodies.raw(),
+            b.frames.raw(),
+            b.joints.raw(),
+            sim.kernel.terrain_buffer().raw(),
+            st.state.raw(),
+            st.ctrl.raw(),
+            st.env_params.raw(),
+            st.aux.raw(),
+            b.task.raw(),
+            b.actions.raw(),
+            b.cur.raw(),
+            b.next.raw(),
+            b.rdone.raw(),
+            b.terms.raw(),
+            b.scales.raw(),
+        ];
+        let pre_group = pre.bind_group(ctx, &buffers)?;
+        let post_group = post.bind_group(ctx, &buffers)?;
+        Ok(Self { pre, post, pre_group, post_group, num_envs: st.num_envs })
+    }
+
+    pub fn encode_pre(&self, pass: &mut wgpu::ComputePass<'_>) {
+        self.pre.dispatch(pass, &self.pre_group, workgroups_for(self.num_envs, Self::WORKGROUP_SIZE));
+    }
+
+    pub fn encode_post(&self, pass: &mut wgpu::ComputePass<'_>) {
+        self.post.dispatch(pass, &self.post_group, workgroups_for(self.num_envs, Self::WORKGROUP_SIZE));
+    }
+}

@@ -1,0 +1,275 @@
+//! `VecEnv`: N envs of one task on the device. Shapes are fixed at creation; one control step
+//! is one submit (actions → PD targets and pushes, 10 physics substeps, sensors, rewards,
+//! terminations, auto-reset, observations) with no host round trip. The host reads only what
+//! it asks for.
+
+use crate::gpu::{GpuBuffer, GpuContext, uniform_buffer};
+use crate::robot::RobotModel;
+use crate::sim::{SimConfig, Simulator, Terrain};
+
+use super::EnvError;
+use super::t1_lowdim::{
+    FLAG_FORCE_RESET, FrameParams, JointParams, T1LowDimKernels, TaskBuffers, TaskParams, frames,
+    joint_params, task_params, task_slots,
+};
+use super::task::{REWARD_TERMS, TaskConfig, TerrainKind};
+
+/// The rough terrain of the rough variants: a 10 m × 10 m patch of 0.05 m cells with bumps of up
+/// to 0.05 m (Playground's rough scene: 10 × 10 m heightfield, 0.05 m height scale).
+pub fn rough_terrain(seed: u64) -> Terrain {
+    Terrain::rough(201, 0.05, 0.05, seed)
+}
+
+/// Everything the kernels wrote for one env after a step (see `VecEnv::read`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct EnvStep {
+    pub obs: Vec<f32>,
+    pub privileged: Vec<f32>,
+    pub wm_state: Vec<f32>,
+    /// The same of the state reached by the step, before any auto-reset.
+    pub next_obs: Vec<f32>,
+    pub next_privileged: Vec<f32>,
+    pub next_wm_state: Vec<f32>,
+    pub reward: f32,
+    pub terminated: bool,
+    pub truncated: bool,
+    /// Unscaled reward terms, `REWARD_TERMS` order.
+    pub terms: Vec<f32>,
+}
+
+pub struct VecEnv {
+    pub config: TaskConfig,
+    pub sim: Simulator,
+    pub num_envs: usize,
+    pub obs_dim: usize,
+    pub priv_dim: usize,
+    pub wm_dim: usize,
+    /// obs_dim + priv_dim + wm_dim: the row length of `cur` and `next`.
+    pub row: usize,
+    /// Actions to execute, [N][NU] row-major.
+    pub actions: GpuBuffer<f32>,
+    /// [N][row]: actor obs | privileged obs | wm state, to act on (after auto-reset).
+    pub cur: GpuBuffer<f32>,
+    /// [N][row]: the same of the state each step reached (for bootstrapping).
+    pub next: GpuBuffer<f32>,
+    /// [N][3]: reward, terminated, truncated.
+    pub rdone: GpuBuffer<f32>,
+    /// [N][23]: unscaled reward terms.
+    pub terms: GpuBuffer<f32>,
+    /// Per-env task state, [slot][N] (t1_lowdim::T_* slots).
+    pub task: GpuBuffer<f32>,
+    _frames: GpuBuffer<FrameParams>,
+    _joints: GpuBuffer<JointParams>,
+    _scales: GpuBuffer<f32>,
+    params_buf: wgpu::Buffer,
+    params: TaskParams,
+    kernels: T1LowDimKernels,
+}
+
+impl VecEnv {
+    pub fn new(ctx: &GpuContext, config: TaskConfig, num_envs: usize) -> Result<Self, EnvError> {
+        config.validate()?;
+        if num_envs == 0 {
+            return Err(EnvError::Config("--envs must be >= 1".into()));
+        }
+        let model = RobotModel::load(&config.robot)?;
+        if model.nu() != 12 || !model.floating() {
+            return Err(EnvError::Config(format!(
+                "task `{}` needs the floating 12-DoF T1 (robot t1_12dof); robot `{}` has {} actuated joints",
+                config.name,
+                config.robot,
+                model.nu()
+            )));
+        }
+        let home = model
+            .keyframe("home")
+            .ok_or_else(|| EnvError::Config(format!("robot `{}` has no `home` keyframe", model.name)))?
+            .clone();
+        let default_q: Vec<f64> = model.actuated_q_indices().iter().map(|&i| home.q[i]).collect();
+        let terrain = match config.terrain {
+            TerrainKind::Flat => Terrain::default(),
+            TerrainKind::Rough => rough_terrain(config.terrain_seed),
+        };
+        let sim_config = SimConfig { friction: config.nominal_friction, ..SimConfig::default() };
+        let (frame_bodies, frame_params) = frames(&model)?;
+        let joints = joint_params(&model, &default_q, config.action_scale);
+        let params =
+            task_params(&config, &model, &terrain, num_envs, sim_config.ctrl_dt(), sim_config.gravity)?;
+        let sim = Simulator::new(ctx, model.clone(), sim_config, terrain, num_envs)?;
+        let (obs_dim, priv_dim, wm_dim) = config.dims();
+        let row = obs_dim + priv_dim + wm_dim;
+        let n = num_envs;
+        let nu = model.nu();
+        let frames_buf = GpuBuffer::from_slice(ctx, "task frames", &frame_params)?;
+        let joints_buf = GpuBuffer::from_slice(ctx, "task joints", &joints)?;
+        let scales = GpuBuffer::from_slice(ctx, "reward scales", &config.scale_vector()?)?;
+        let task = GpuBuffer::zeroed(ctx, "task state", task_slots(nu) * n)?;
+        let actions = GpuBuffer::zeroed(ctx, "actions", nu * n)?;
+        let cur = GpuBuffer::zeroed(ctx, "observations", row * n)?;
+        let next = GpuBuffer::zeroed(ctx, "next observations", row * n)?;
+        let rdone = GpuBuffer::zeroed(ctx, "reward and done flags", 3 * n)?;
+        let terms = GpuBuffer::zeroed(ctx, "reward terms", REWARD_TERMS.len() * n)?;
+        let params_buf = uniform_buffer(ctx, "task params", &params);
+        let kernels = T1LowDimKernels::new(
+            ctx,
+            &sim,
+            &frame_bodies,
+            &params_buf,
+            &TaskBuffers {
+                frames: &frames_buf,
+                joints: &joints_buf,
+                task: &task,
+                actions: &actions,
+                cur: &cur,
+                next: &next,
+                rdone: &rdone,
+                terms: &terms,
+                scales: &scales,
+            },
+        )?;
+        Ok(Self {
+            config,
+            sim,
+            num_envs,
+            obs_dim,
+            priv_dim,
+            wm_dim,
+            row,
+            actions,
+            cur,
+            next,
+            rdone,
+            terms,
+            task,
+            _frames: frames_buf,
+            _joints: joints_buf,
+            _scales: scales,
+            params_buf,
+            params,
+            kernels,
+        })
+    }
+
+    pub fn nu(&self) -> usize {
+        self.sim.model.nu()
+    }
+
+    /// Start a fresh episode in every env from `seed`: counters cleared, parameters, commands
+    /// and states drawn on the device. The same seed gives the same episodes.
+    pub fn reset(&mut self, ctx: &GpuContext, seed: u32) -> Result<(), EnvError> {
+        self.task.write(ctx, &vec![0.0; self.task.len()])?;
+        self.params.seed = seed;
+        self.params.flags |= FLAG_FORCE_RESET;
+        ctx.queue.write_buffer(&self.params_buf, 0, bytemuck::bytes_of(&self.params));
+        self.observe(ctx);
+        self.params.flags &= !FLAG_FORCE_RESET;
+        ctx.queue.write_buffer(&self.params_buf, 0, bytemuck::bytes_of(&self.params));
+        Ok(())
+    }
+
+    /// Record one control step of every env (the actions already in `self.actions`).
+    pub fn encode_step(&self, pass: &mut wgpu::ComputePass<'_>) {
+        self.kernels.encode_pre(pass);
+        self.sim.encode_step(pass);
+        self.kernels.encode_post(pass);
+    }
+
+    /// Submit `steps` control steps with the actions in `self.actions` (no wait).
+    pub fn step(&self, ctx: &GpuContext, steps: usize) {
+        let mut enc =
+            ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("env step") });
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            for _ in 0..steps {
+                self.encode_step(&mut pass);
+            }
+        }
+        ctx.queue.submit([enc.finish()]);
+    }
+
+    /// Run the task's post-step alone on what the buffers hold now (no actions, no physics):
+    /// observations, rewards, terminations and auto-resets. For tests and tools that craft
+    /// states.
+    pub fn observe(&self, ctx: &GpuContext) {
+        self.submit_one(ctx, |k, pass| k.encode_post(pass));
+    }
+
+    /// Run the task's pre-step alone: PD targets from `self.actions`, pushes that are due.
+    pub fn apply_actions(&self, ctx: &GpuContext) {
+        self.submit_one(ctx, |k, pass| k.encode_pre(pass));
+    }
+
+    fn submit_one(&self, ctx: &GpuContext, f: impl Fn(&T1LowDimKernels, &mut wgpu::ComputePass<'_>)) {
+        let mut enc =
+            ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("env pass") });
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            f(&self.kernels, &mut pass);
+        }
+        ctx.queue.submit([enc.finish()]);
+    }
+
+    /// Overwrite the per-env task state, `rows[env][slot]` (slots as `read_task_state`).
+    pub fn write_task_state(&self, ctx: &GpuContext, rows: &[Vec<f32>]) -> Result<(), EnvError> {
+        let n = self.num_envs;
+        let slots = self.task.len() / n;
+        if rows.len() != n || rows.iter().any(|r| r.len() != slots) {
+            return Err(EnvError::Config(format!("task state: {n} rows of {slots} slots expected")));
+        }
+        let mut flat = vec![0.0; self.task.len()];
+        for (e, r) in rows.iter().enumerate() {
+            for (s, x) in r.iter().enumerate() {
+                flat[s * n + e] = *x;
+            }
+        }
+        Ok(self.task.write(ctx, &flat)?)
+    }
+
+    /// Upload actions, [N][NU] row-major.
+    pub fn write_actions(&self, ctx: &GpuContext, actions: &[f32]) -> Result<(), EnvError> {
+        if actions.len() != self.actions.len() {
+            return Err(EnvError::Config(format!(
+                "actions: {} values, {} expected ({} envs × {} joints)",
+                actions.len(),
+                self.actions.len(),
+                self.num_envs,
+                self.nu()
+            )));
+        }
+        Ok(self.actions.write(ctx, actions)?)
+    }
+
+    /// Read back everything the last step wrote, per env (a test and tool path, not the loop's).
+    pub fn read(&self, ctx: &GpuContext) -> Result<Vec<EnvStep>, EnvError> {
+        let (cur, next, rdone, terms) =
+            (self.cur.read(ctx)?, self.next.read(ctx)?, self.rdone.read(ctx)?, self.terms.read(ctx)?);
+        let (o, p, r) = (self.obs_dim, self.priv_dim, self.row);
+        let nt = REWARD_TERMS.len();
+        Ok((0..self.num_envs)
+            .map(|e| {
+                let c = &cur[e * r..(e + 1) * r];
+                let x = &next[e * r..(e + 1) * r];
+                EnvStep {
+                    obs: c[..o].to_vec(),
+                    privileged: c[o..o + p].to_vec(),
+                    wm_state: c[o + p..].to_vec(),
+                    next_obs: x[..o].to_vec(),
+                    next_privileged: x[o..o + p].to_vec(),
+                    next_wm_state: x[o + p..].to_vec(),
+                    reward: rdone[3 * e],
+                    terminated: rdone[3 * e + 1] != 0.0,
+                    truncated: rdone[3 * e + 2] != 0.0,
+                    terms: terms[e * nt..(e + 1) * nt].to_vec(),
+                }
+            })
+            .collect())
+    }
+
+    /// The per-env task state, [env][slot].
+    pub fn read_task_state(&self, ctx: &GpuContext) -> Result<Vec<Vec<f32>>, EnvError> {
+        let t = self.task.read(ctx)?;
+        let n = self.num_envs;
+        let slots = t.len() / n;
+        Ok((0..n).map(|e| (0..slots).map(|s| t[s * n + e]).collect()).collect())
+    }
+}
