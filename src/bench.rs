@@ -111,14 +111,17 @@ pub fn sim(
     })
 }
 
-/// Task throughput: `steps` control steps of `num_envs` envs of `config` (simulator, task
-/// kernels, auto-resets) with fixed uniformly random actions on the device.
+/// Task throughput against the bare simulator on the same envs: `steps` control steps of
+/// `num_envs` envs of `config` (simulator, task kernels, auto-resets) with fixed uniformly
+/// random actions on the device, and `steps` steps of the task's simulator alone, alternated
+/// `reps` times; each report keeps the fastest repetition (the least disturbed by other load).
 pub fn env(
     ctx: &GpuContext,
     config: &crate::envs::TaskConfig,
     num_envs: usize,
     steps: usize,
-) -> Result<BenchReport, crate::envs::EnvError> {
+    reps: usize,
+) -> Result<(BenchReport, BenchReport), crate::envs::EnvError> {
     use crate::envs::VecEnv;
     let mut env = VecEnv::new(ctx, config.clone(), num_envs)?;
     env.reset(ctx, 1)?;
@@ -126,19 +129,28 @@ pub fn env(
         .map(|i| 2.0 * crate::envs::rng::uniform4([i, 0, 5, 0])[0] - 1.0)
         .collect();
     env.write_actions(ctx, &actions)?;
+    let time = |f: &dyn Fn(usize)| -> Result<f64, crate::gpu::GpuError> {
+        ctx.wait_idle()?;
+        let t = Instant::now();
+        let mut done = 0;
+        while done < steps {
+            let k = 10.min(steps - done);
+            f(k);
+            done += k;
+        }
+        ctx.wait_idle()?;
+        Ok(t.elapsed().as_secs_f64())
+    };
     env.step(ctx, 2);
-    ctx.wait_idle()?;
-    let t = Instant::now();
-    let mut done = 0;
-    while done < steps {
-        let k = 10.min(steps - done);
-        env.step(ctx, k);
-        done += k;
+    env.sim.step(ctx, 2);
+    let (mut best_env, mut best_sim) = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..reps.max(1) {
+        best_env = best_env.min(time(&|k| env.step(ctx, k))?);
+        best_sim = best_sim.min(time(&|k| env.sim.step(ctx, k))?);
     }
-    ctx.wait_idle()?;
-    let seconds = t.elapsed().as_secs_f64();
-    Ok(BenchReport {
-        bench: format!("env/{}", config.name),
+    let substeps = env.sim.config.substeps as f64;
+    let report = |bench: String, seconds: f64| BenchReport {
+        bench,
         adapter: ctx.summary.name.clone(),
         adapter_type: ctx.summary.device_type.clone(),
         backend: ctx.summary.backend.clone(),
@@ -147,8 +159,7 @@ pub fn env(
         reps: steps,
         seconds,
         items_per_second: (num_envs * steps) as f64 / seconds,
-        physics_steps_per_second: Some(
-            (num_envs * steps * env.sim.config.substeps as usize) as f64 / seconds,
-        ),
-    })
+        physics_steps_per_second: Some((num_envs * steps) as f64 * substeps / seconds),
+    };
+    Ok((report(format!("env/{}", config.name), best_env), report(format!("sim/{}", config.robot), best_sim)))
 }

@@ -3,9 +3,11 @@
 // (normalized layouts with the world-model state). One invocation per env.
 //   pre_step:  actions -> PD targets (default pose + scale * clamp(a, -1, 1)), pushes.
 //   post_step: sensors from the generated forward kinematics, the reward terms, termination
-//              and truncation, the observation of the reached state (row of `next`), then
-//              auto-reset of finished envs (domain randomization, command, gait, state) and
-//              the observation to act on (row of `cur`). With FORCE_RESET every env is reset.
+//              and truncation, the observation of the reached state, then auto-reset of
+//              finished envs (domain randomization, command, gait, state). Row `cur` is the
+//              observation to act on (the reached state's, or the reset one for a finished
+//              episode); row `final` holds a finished episode's last observation (written only
+//              for finished envs). With FORCE_RESET every env is reset.
 // Bindings (group 0):
 //   0 tp        uniform TaskParams
 //   1 bodies    storage read  array<BodyParams>   the sim model
@@ -19,7 +21,7 @@
 //   9 task      storage rw    array<f32>          task state [NTASK][N] (counters as u32 bits)
 //  10 actions   storage read  array<f32>          [N][NU], row-major (a burn tensor's layout)
 //  11 cur       storage rw    array<f32>          [N][ROW]: obs | privileged | wm state to act on
-//  12 next      storage rw    array<f32>          [N][ROW]: the same of the reached state (pre-reset)
+//  12 next      storage rw    array<f32>          [N][ROW]: the same of a finished episode's last state
 //  13 rdone     storage rw    array<f32>          [N][3]: reward, terminated, truncated
 //  14 terms     storage rw    array<f32>          [N][NTERM] unscaled reward terms
 //  15 scales    storage read  array<f32>          [NTERM] reward scales
@@ -131,7 +133,7 @@ struct JointParams {
 const WORKGROUP_SIZE: u32 = 64u;
 const PI: f32 = 3.14159265358979;
 
-// flags
+// flags (TASK_FLAGS bits, compile time; FORCE_RESET is a runtime bit of tp.flags)
 const NOISE: u32 = 1u;
 const PUSH: u32 = 2u;
 const DOMAIN_RANDOMIZATION: u32 = 4u;
@@ -145,7 +147,6 @@ const FRAME_LEFT_FOOT: u32 = 1u;
 const FRAME_RIGHT_FOOT: u32 = 2u;
 const FRAME_LEFT_CONTACT: u32 = 3u;
 const FRAME_RIGHT_CONTACT: u32 = 4u;
-const FIRST_CONTACT_FRAME: u32 = 3u;
 
 // sim env_params and aux slots (as sim/step_physics.wgsl)
 const P_FRICTION: u32 = 0u;
@@ -177,12 +178,16 @@ const NTASK: u32 = 13u + NU;
 const NTERM: u32 = 23u;
 
 var<private> env_id: u32;
-// 0: observations go to `next`, 1: to `cur`.
+// 0: observations go to `next` (a finished episode's final row), 1: to `cur`.
 var<private> obs_target: u32;
 // RNG stream counter within one invocation.
 var<private> stream: u32;
 
-//!include envs/kinematics_generated.wgsl
+// Generated per task at pipeline creation: VARIANT (0 joystick, 1 sim finetune), TASK_FLAGS
+// (NOISE | PUSH | DOMAIN_RANDOMIZATION | STRICT_TERMINATION | FIXED_COMMAND) and the model's
+// forward kinematics `env_kinematics()` (src/sim/codegen.rs). Constants rather than uniforms:
+// the compiler drops the code of other variants and disabled features.
+//!include envs/task_generated.wgsl
 
 fn num_envs() -> u32 {
     return tp.num_envs;
@@ -212,6 +217,9 @@ fn si(i: u32) -> u32 {
     return i * tp.num_envs + env_id;
 }
 
+// Joint angle and velocity of actuated joint k. (Read from the state buffer: private arrays
+// indexed by a loop counter would be per-invocation scratch memory, which lavapipe makes
+// expensive to even set up.)
 fn jq(k: u32) -> f32 {
     return state[si(joints[k].q_index)];
 }
@@ -253,6 +261,13 @@ fn put(i: u32, x: f32) {
     }
 }
 
+// The same value at index i of the actor, privileged and world-model blocks (finetune layouts).
+fn put3(i: u32, x: f32) {
+    put(i, x);
+    put(tp.obs_dim + i, x);
+    put(tp.obs_dim + tp.priv_dim + i, x);
+}
+
 // Normalization of the finetune layouts: 2 (x - lo) / (hi - lo) - 1.
 fn nrm(x: f32, lo: f32, hi: f32) -> f32 {
     return 2.0 * (x - lo) / (hi - lo) - 1.0;
@@ -290,20 +305,15 @@ fn sensors() -> Sensors {
     s.acc = rt * (a_imu - tp.gravity.xyz);
     s.height = state[si(2u)];
     s.quat = vec4<f32>(state[si(3u)], state[si(4u)], state[si(5u)], state[si(6u)]);
-    var c = vec2<f32>(0.0);
-    for (var k = FIRST_CONTACT_FRAME; k < NFRAME; k++) {
-        let p = kin_pos[k];
-        let th = terrain_at(tp.terrain_kind, tp.hf_nx, tp.hf_ny, tp.hf_cell, tp.hf_origin, p.x, p.y);
-        let touching = (p.z - th.w) * th.z - frames[k].offset.w < 0.0;
-        if (touching && frames[k].role == FRAME_LEFT_CONTACT) {
-            c.x = 1.0;
-        }
-        if (touching && frames[k].role == FRAME_RIGHT_CONTACT) {
-            c.y = 1.0;
-        }
-    }
+    let c = vec2<f32>(kin_touch[0], kin_touch[1]);
     s.contact = c;
     return s;
+}
+
+// Signed distance of a contact sphere to the terrain (negative: touching), as the simulator's.
+fn ground_distance(p: vec3<f32>, radius: f32) -> f32 {
+    let th = terrain_at(tp.terrain_kind, tp.hf_nx, tp.hf_ny, tp.hf_cell, tp.hf_origin, p.x, p.y);
+    return (p.z - th.w) * th.z - radius;
 }
 
 fn yaw_of(r: mat3x3<f32>) -> f32 {
@@ -346,7 +356,7 @@ fn command() -> vec3<f32> {
 fn write_observation(s: Sensors, noisy: bool) {
     let c = command();
     let moving = select(0.0, 1.0, length(c) > 0.01);
-    if (tp.variant == 0u) {
+    if (VARIANT == 0u) {
         var nz = vec4<f32>(0.0);
         if (noisy) {
             nz = tp.noise;
@@ -370,33 +380,32 @@ fn write_observation(s: Sensors, noisy: bool) {
         put(10u, phase.y);
         put(pb + 9u, phase.x);
         put(pb + 10u, phase.y);
-        for (var k = 0u; k < NU; k += 2u) {
+        for (var k = 0u; k < NU; k++) {
             let u = rand4() * 2.0 - 1.0;
-            for (var j = 0u; j < 2u; j++) {
-                let kk = k + j;
-                let dq = jq(kk) - joints[kk].default_q;
-                let qd = jqd(kk);
-                let la = tget(T_LAST_ACT + kk);
-                put(11u + kk, dq + nz.z * u[2u * j]);
-                put(11u + NU + kk, 0.1 * (qd + nz.w * u[2u * j + 1u]));
-                put(11u + 2u * NU + kk, la);
-                put(pb + 11u + kk, dq);
-                put(pb + 11u + NU + kk, 0.1 * qd);
-                put(pb + 11u + 2u * NU + kk, la);
-                // 62:74 q - q0, 74:86 qd, 87:99 actuator force
-                put(pb + 62u + kk, dq);
-                put(pb + 74u + kk, qd);
-                put(pb + 87u + kk, aux[si(A_ACT + kk)]);
-            }
+            let dq = jq(k) - joints[k].default_q;
+            let qd = jqd(k);
+            let la = tget(T_LAST_ACT + k);
+            put(11u + k, dq + nz.z * u.x);
+            put(11u + NU + k, 0.1 * (qd + nz.w * u.y));
+            put(11u + 2u * NU + k, la);
+            put(pb + 11u + k, dq);
+            put(pb + 11u + NU + k, 0.1 * qd);
+            put(pb + 11u + 2u * NU + k, la);
+            // 62:74 q - q0, 74:86 qd, 87:99 actuator force
+            put(pb + 62u + k, dq);
+            put(pb + 74u + k, qd);
+            put(pb + 87u + k, aux[si(A_ACT + k)]);
         }
+        let vl = kin_vel[FRAME_LEFT_FOOT];
+        let vr = kin_vel[FRAME_RIGHT_FOOT];
         for (var k = 0u; k < 3u; k++) {
             put(pb + 47u + k, s.gyro[k]);
             put(pb + 50u + k, s.acc[k]);
             put(pb + 53u + k, s.gb[k]);
             put(pb + 56u + k, s.vb[k]);
             put(pb + 59u + k, s.wworld[k]);
-            put(pb + 101u + k, kin_vel[FRAME_LEFT_FOOT][k]);
-            put(pb + 104u + k, kin_vel[FRAME_RIGHT_FOOT][k]);
+            put(pb + 101u + k, vl[k]);
+            put(pb + 104u + k, vr[k]);
         }
         put(pb + 86u, s.height);
         put(pb + 99u, s.contact.x);
@@ -411,30 +420,18 @@ fn write_observation(s: Sensors, noisy: bool) {
         let gate = select(0.0, 1.0, f > 1e-8) * moving;
         let pb = tp.obs_dim;
         let wb = tp.obs_dim + tp.priv_dim;
-        for (var i = 0u; i < 47u; i++) {
-            var x: f32;
-            if (i < 3u) {
-                x = s.gb[i];
-            } else if (i < 6u) {
-                x = nrm(s.gyro[i - 3u], -1.5, 1.5);
-            } else if (i < 18u) {
-                let k = i - 6u;
-                x = nrm(jq(k), joints[k].lower - 0.25, joints[k].upper + 0.25);
-            } else if (i < 30u) {
-                x = nrm(jqd(i - 18u), -20.0, 20.0);
-            } else if (i < 33u) {
-                x = c[i - 30u];
-            } else if (i == 33u) {
-                x = cos(2.0 * PI * p) * gate;
-            } else if (i == 34u) {
-                x = sin(2.0 * PI * p) * gate;
-            } else {
-                x = tget(T_LAST_ACT + i - 35u);
-            }
-            put(i, x);
-            put(pb + i, x);
-            put(wb + i, x);
+        for (var i = 0u; i < 3u; i++) {
+            put3(i, s.gb[i]);
+            put3(3u + i, nrm(s.gyro[i], -1.5, 1.5));
+            put3(30u + i, c[i]);
         }
+        for (var k = 0u; k < NU; k++) {
+            put3(6u + k, nrm(jq(k), joints[k].lower - 0.25, joints[k].upper + 0.25));
+            put3(18u + k, nrm(jqd(k), -20.0, 20.0));
+            put3(35u + k, tget(T_LAST_ACT + k));
+        }
+        put3(33u, cos(2.0 * PI * p) * gate);
+        put3(34u, sin(2.0 * PI * p) * gate);
         for (var k = 0u; k < 4u; k++) {
             put(pb + 47u + k, s.quat[k]);
             put(wb + 47u + k, s.quat[k]);
@@ -452,30 +449,41 @@ fn write_observation(s: Sensors, noisy: bool) {
     }
 }
 
+// Weighted sum of the reward terms of the current reward_terms() call.
+var<private> reward_total: f32;
+
+// Record unscaled term i (for logging) and add its weighted value to the total. Called with
+// constant indices only: a private array indexed by a loop counter would be scratch memory.
+fn term(i: u32, x: f32) {
+    let v = finite_or_zero(x);
+    terms[env_id * NTERM + i] = v;
+    reward_total += scales[i] * v;
+}
+
 // Reward terms (unscaled) of the reached state, TASKS_REFERENCE.md §1 (variant 0) and §2.
-fn reward_terms(s: Sensors) -> array<f32, NTERM> {
-    var r: array<f32, NTERM>;
+fn reward_terms(s: Sensors) -> f32 {
+    reward_total = 0.0;
     let c = command();
     let sigma = tp.reward.x;
     let moving = select(0.0, 1.0, length(c) > 0.01);
-    r[0] = 1.0;
-    r[1] = exp(-(c.x - s.vb.x) * (c.x - s.vb.x) / sigma);
-    r[2] = exp(-(c.y - s.vb.y) * (c.y - s.vb.y) / sigma);
-    r[3] = exp(-(c.z - s.gyro.z) * (c.z - s.gyro.z) / sigma);
+    term(0u, 1.0);
+    term(1u, exp(-(c.x - s.vb.x) * (c.x - s.vb.x) / sigma));
+    term(2u, exp(-(c.y - s.vb.y) * (c.y - s.vb.y) / sigma));
+    term(3u, exp(-(c.z - s.gyro.z) * (c.z - s.gyro.z) / sigma));
     let half = 0.5 * tp.reward.z;
     let no_contact = vec2<f32>(1.0) - s.contact;
-    if (tp.variant == 0u) {
+    if (VARIANT == 0u) {
         let g = (tget(T_PHASE) + PI) % (2.0 * PI) / (2.0 * PI);
-        r[4] = (select(0.0, no_contact.x, abs(g - 0.25) < half) + select(0.0, no_contact.y, abs(g - 0.75) < half)) * moving;
-        r[5] = (s.height - tp.reward.y) * (s.height - tp.reward.y);
+        term(4u, (select(0.0, no_contact.x, abs(g - 0.25) < half) + select(0.0, no_contact.y, abs(g - 0.75) < half)) * moving);
+        term(5u, (s.height - tp.reward.y) * (s.height - tp.reward.y));
     } else {
         let p = tget(T_PHASE);
         let gate = select(0.0, 1.0, tget(T_FREQ) > 1e-8);
-        r[4] = (select(0.0, no_contact.x, abs(p - 0.25) < half) + select(0.0, no_contact.y, abs(p - 0.75) < half)) * gate;
-        r[5] = exp(-0.1 * abs(s.height - tp.reward.y));
+        term(4u, (select(0.0, no_contact.x, abs(p - 0.25) < half) + select(0.0, no_contact.y, abs(p - 0.75) < half)) * gate);
+        term(5u, exp(-0.1 * abs(s.height - tp.reward.y)));
     }
     let up = s.rot[2];
-    r[6] = up.x * up.x + up.y * up.y;
+    term(6u, up.x * up.x + up.y * up.y);
     var torques = 0.0;
     var tired = 0.0;
     var power = 0.0;
@@ -505,39 +513,39 @@ fn reward_terms(s: Sensors) -> array<f32, NTERM> {
         let a = aux[si(A_QACC + i)];
         root_acc += a * a;
     }
-    r[7] = torques;
-    r[8] = tired;
-    r[9] = power;
-    r[10] = s.vb.z * s.vb.z;
-    r[11] = s.gyro.x * s.gyro.x + s.gyro.y * s.gyro.y;
-    r[12] = dof_vel;
-    r[13] = dof_acc;
-    r[14] = root_acc;
-    r[15] = action_rate;
-    r[16] = limits;
+    term(7u, torques);
+    term(8u, tired);
+    term(9u, power);
+    term(10u, s.vb.z * s.vb.z);
+    term(11u, s.gyro.x * s.gyro.x + s.gyro.y * s.gyro.y);
+    term(12u, dof_vel);
+    term(13u, dof_acc);
+    term(14u, root_acc);
+    term(15u, action_rate);
+    term(16u, limits);
     let rl = kin_rot[FRAME_LEFT_FOOT];
     let rr = kin_rot[FRAME_RIGHT_FOOT];
     let pl = kin_pos[FRAME_LEFT_FOOT];
     let pr = kin_pos[FRAME_RIGHT_FOOT];
     let bo = tp.foot_box_offset.xyz;
     let hb = tp.foot_box.xyz;
-    r[17] = select(0.0, 1.0, boxes_overlap(pl + rl * bo, rl, hb, pr + rr * bo, rr, hb));
+    term(17u, select(0.0, 1.0, boxes_overlap(pl + rl * bo, rl, hb, pr + rr * bo, rr, hb)));
     let vl = kin_vel[FRAME_LEFT_FOOT];
     let vr = kin_vel[FRAME_RIGHT_FOOT];
-    r[18] = s.contact.x * dot(vl, vl) + s.contact.y * dot(vr, vr);
+    term(18u, s.contact.x * dot(vl, vl) + s.contact.y * dot(vr, vr));
     let roll_l = roll_of(rl);
     let roll_r = roll_of(rr);
-    r[19] = roll_l * roll_l + roll_r * roll_r;
+    term(19u, roll_l * roll_l + roll_r * roll_r);
     let yaw_l = yaw_of(rl);
     let yaw_r = yaw_of(rr);
     let yaw_b = yaw_of(s.rot);
     let yd = wrap(yaw_r - yaw_l);
-    r[20] = yd * yd;
+    term(20u, yd * yd);
     let ym = wrap(yaw_b - 0.5 * (yaw_l + yaw_r));
-    r[21] = ym * ym;
+    term(21u, ym * ym);
     let d = abs(cos(yaw_b) * (pl.y - pr.y) - sin(yaw_b) * (pl.x - pr.x));
-    r[22] = clamp(tp.reward.w - d, 0.0, 0.1);
-    return r;
+    term(22u, clamp(tp.reward.w - d, 0.0, 0.1));
+    return reward_total;
 }
 
 // ZYX Euler roll and pitch of the (unnormalized) base quaternion, as the released is_done.
@@ -551,7 +559,7 @@ fn roll_pitch(q: vec4<f32>) -> vec2<f32> {
 fn terminated(s: Sensors) -> bool {
     let failed = aux[si(A_STATUS)] != 0.0;
     var done = failed || s.rot[2].z < 0.0;
-    if ((tp.flags & STRICT_TERMINATION) != 0u) {
+    if ((TASK_FLAGS & STRICT_TERMINATION) != 0u) {
         let h = s.height;
         var healthy = h > tp.strict.x && h < tp.strict.y;
         let vw = s.rot * s.vb;
@@ -571,7 +579,7 @@ fn terminated(s: Sensors) -> bool {
 
 fn sample_command() {
     var c = tp.fixed_command.xyz;
-    if ((tp.flags & FIXED_COMMAND) == 0u) {
+    if ((TASK_FLAGS & FIXED_COMMAND) == 0u) {
         let u = rand4();
         c = vec3<f32>(uni(u.x, -1.0, 1.0), uni(u.y, -1.0, 1.0), uni(u.z, -1.0, 1.0)) * tp.command_range.xyz;
         if (u.w < tp.command_range.w) {
@@ -586,7 +594,7 @@ fn sample_command() {
 // A fresh episode for env_id: randomized parameters, command, gait, state.
 fn reset_env() {
     let n = tp.num_envs;
-    let dr = (tp.flags & DOMAIN_RANDOMIZATION) != 0u;
+    let dr = (TASK_FLAGS & DOMAIN_RANDOMIZATION) != 0u;
     // Domain randomization (sim parameter slots), nominal without DR.
     var friction = tp.reset2.z;
     var added = 0.0;
@@ -646,13 +654,14 @@ fn reset_env() {
     let u1 = rand4();
     let u2 = rand4();
     let bv = tp.reset2.x;
-    var base_v = array<f32, 6>(uni(u1.x, -bv, bv), uni(u1.y, -bv, bv), uni(u1.z, -bv, bv), uni(u1.w, -bv, bv), uni(u2.x, -bv, bv), uni(u2.y, -bv, bv));
-    for (var i = 0u; i < NV; i++) {
-        var v = 0.0;
-        if (i < 6u) {
-            v = base_v[i];
-        }
-        state[si(NQ + i)] = v;
+    state[si(NQ)] = uni(u1.x, -bv, bv);
+    state[si(NQ + 1u)] = uni(u1.y, -bv, bv);
+    state[si(NQ + 2u)] = uni(u1.z, -bv, bv);
+    state[si(NQ + 3u)] = uni(u1.w, -bv, bv);
+    state[si(NQ + 4u)] = uni(u2.x, -bv, bv);
+    state[si(NQ + 5u)] = uni(u2.y, -bv, bv);
+    for (var i = 6u; i < NV; i++) {
+        state[si(NQ + i)] = 0.0;
     }
     for (var k = 0u; k < NU; k++) {
         let u = rand4();
@@ -673,7 +682,7 @@ fn reset_env() {
     sample_command();
     let ug = rand4();
     var f = uni(ug.x, tp.gait.x, tp.gait.y);
-    if (tp.variant == 0u) {
+    if (VARIANT == 0u) {
         tset(T_PHASE, 0.0);
         tset(T_PHASE + 1u, PI);
     } else {
@@ -702,7 +711,7 @@ fn pre_step(@builtin(global_invocation_id) gid: vec3<u32>) {
     for (var k = 0u; k < NU; k++) {
         ctrl[k * n + env_id] = joints[k].default_q + joints[k].action_scale * action(k);
     }
-    if ((tp.flags & PUSH) != 0u) {
+    if ((TASK_FLAGS & PUSH) != 0u) {
         let ps = tget_u(T_PUSH_STEP);
         if ((ps + 1u) % tget_u(T_PUSH_INTERVAL) == 0u) {
             stream = 100u;
@@ -723,92 +732,91 @@ fn post_step(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     stream = 0u;
-    let noisy = (tp.flags & NOISE) != 0u;
+    let noisy = (TASK_FLAGS & NOISE) != 0u;
+    // One loop with a single call site of each large routine keeps the compiled kernel small:
+    // phase 0 scores the reached state; phase 2 resets, phase 1 observes the reset state.
+    var phase = 0u;
     if ((tp.flags & FORCE_RESET) != 0u) {
         tset_u(T_PUSH_STEP, 0u);
-        reset_env();
-        env_kinematics();
-        let s = sensors();
-        obs_target = 1u;
-        write_observation(s, noisy);
-        obs_target = 0u;
-        write_observation(s, noisy);
         for (var i = 0u; i < 3u; i++) {
             rdone[env_id * 3u + i] = 0.0;
         }
         for (var i = 0u; i < NTERM; i++) {
             terms[env_id * NTERM + i] = 0.0;
         }
-        tset_u(T_COUNTER, tget_u(T_COUNTER) + 1u);
-        return;
+        phase = 2u;
     }
-    env_kinematics();
-    let s = sensors();
-    // Air time accumulates before the observation, then clears on contact.
-    let air = vec2<f32>(tget(T_AIR), tget(T_AIR + 1u)) + vec2<f32>(tp.dt);
-    tset(T_AIR, air.x);
-    tset(T_AIR + 1u, air.y);
-    if (tp.variant == 1u) {
-        // Booster-Gym clock, advanced before the observation and reward.
-        tset(T_PHASE, (tget(T_PHASE) + tget(T_FREQ) * tp.dt) % 1.0);
-    }
-    var r = reward_terms(s);
-    var total = 0.0;
-    for (var i = 0u; i < NTERM; i++) {
-        let x = finite_or_zero(r[i]);
-        terms[env_id * NTERM + i] = x;
-        total += scales[i] * x;
-    }
-    let reward = clamp(total * tp.dt, 0.0, 1e4);
-    let term = terminated(s);
-    let step = tget_u(T_STEP) + 1u;
-    let trunc = !term && step >= tp.episode_length;
-    // The pretraining layout shows a_{t-1} in its action slot (the released code builds the
-    // observation before updating last_act); the finetune layout shows a_t.
-    if (tp.variant == 1u) {
-        for (var k = 0u; k < NU; k++) {
-            tset(T_LAST_ACT + k, action(k));
+    loop {
+        if (phase == 2u) {
+            reset_env();
+            phase = 1u;
         }
-    }
-    obs_target = 0u;
-    write_observation(s, noisy);
-    rdone[env_id * 3u] = finite_or_zero(reward);
-    rdone[env_id * 3u + 1u] = select(0.0, 1.0, term);
-    rdone[env_id * 3u + 2u] = select(0.0, 1.0, trunc);
-    // Task-state updates of a continuing episode.
-    tset_u(T_STEP, step);
-    tset(T_AIR, air.x * (1.0 - s.contact.x));
-    tset(T_AIR + 1u, air.y * (1.0 - s.contact.y));
-    if (tp.variant == 0u) {
-        for (var k = 0u; k < NU; k++) {
-            tset(T_LAST_ACT + k, action(k));
-        }
-        let f = tget(T_FREQ);
-        var ph = vec2<f32>(wrap(tget(T_PHASE) + 2.0 * PI * f * tp.dt), wrap(tget(T_PHASE + 1u) + 2.0 * PI * f * tp.dt));
-        if (length(command()) <= 0.01) {
-            ph = vec2<f32>(PI, PI);
-        }
-        tset(T_PHASE, ph.x);
-        tset(T_PHASE + 1u, ph.y);
-    }
-    if (tp.resample_steps > 0u) {
-        let cs = tget_u(T_CMD_STEP) + 1u;
-        if (cs > tp.resample_steps) {
-            sample_command();
-            tset_u(T_CMD_STEP, 0u);
-        } else {
-            tset_u(T_CMD_STEP, cs);
-        }
-    }
-    obs_target = 1u;
-    if (term || trunc) {
-        reset_env();
         env_kinematics();
-        write_observation(sensors(), noisy);
-    } else {
-        for (var i = 0u; i < tp.row; i++) {
-            cur[env_id * tp.row + i] = next[env_id * tp.row + i];
+        let s = sensors();
+        var done = false;
+        var air = vec2<f32>(0.0);
+        var step = 0u;
+        if (phase == 0u) {
+            // Air time accumulates before the observation, then clears on contact.
+            air = vec2<f32>(tget(T_AIR), tget(T_AIR + 1u)) + vec2<f32>(tp.dt);
+            tset(T_AIR, air.x);
+            tset(T_AIR + 1u, air.y);
+            if (VARIANT == 1u) {
+                // Booster-Gym clock, advanced before the observation and reward.
+                tset(T_PHASE, (tget(T_PHASE) + tget(T_FREQ) * tp.dt) % 1.0);
+            }
+            let reward = clamp(reward_terms(s) * tp.dt, 0.0, 1e4);
+            let term = terminated(s);
+            step = tget_u(T_STEP) + 1u;
+            let trunc = !term && step >= tp.episode_length;
+            done = term || trunc;
+            rdone[env_id * 3u] = finite_or_zero(reward);
+            rdone[env_id * 3u + 1u] = select(0.0, 1.0, term);
+            rdone[env_id * 3u + 2u] = select(0.0, 1.0, trunc);
+            // The pretraining layout shows a_{t-1} in its action slot (the released code builds
+            // the observation before updating last_act); the finetune layout shows a_t.
+            if (VARIANT == 1u) {
+                for (var k = 0u; k < NU; k++) {
+                    tset(T_LAST_ACT + k, action(k));
+                }
+            }
+            obs_target = select(1u, 0u, done);
+        } else {
+            obs_target = 1u;
         }
+        write_observation(s, noisy);
+        if (phase == 0u) {
+            // Task-state updates after the observation (a finished env is reset below).
+            tset_u(T_STEP, step);
+            tset(T_AIR, air.x * (1.0 - s.contact.x));
+            tset(T_AIR + 1u, air.y * (1.0 - s.contact.y));
+            if (VARIANT == 0u) {
+                for (var k = 0u; k < NU; k++) {
+                    tset(T_LAST_ACT + k, action(k));
+                }
+                let f = tget(T_FREQ);
+                var ph = vec2<f32>(wrap(tget(T_PHASE) + 2.0 * PI * f * tp.dt), wrap(tget(T_PHASE + 1u) + 2.0 * PI * f * tp.dt));
+                if (length(command()) <= 0.01) {
+                    ph = vec2<f32>(PI, PI);
+                }
+                tset(T_PHASE, ph.x);
+                tset(T_PHASE + 1u, ph.y);
+            }
+            if (tp.resample_steps > 0u) {
+                let cs = tget_u(T_CMD_STEP) + 1u;
+                if (cs > tp.resample_steps) {
+                    sample_command();
+                    tset_u(T_CMD_STEP, 0u);
+                } else {
+                    tset_u(T_CMD_STEP, cs);
+                }
+            }
+        }
+        if (done) {
+            phase = 2u;
+            continue;
+        }
+        break;
     }
     tset_u(T_COUNTER, tget_u(T_COUNTER) + 1u);
 }

@@ -28,6 +28,9 @@ pub enum EnvCommand {
         /// Comma-separated envs to record (default: env 0).
         #[arg(long, default_value = "0", value_delimiter = ',')]
         record: Vec<usize>,
+        /// Record no env (only the summary: episodes, mean episode length, mean reward).
+        #[arg(long)]
+        no_record: bool,
         /// Output JSONL file (written atomically).
         #[arg(long)]
         out: std::path::PathBuf,
@@ -47,7 +50,8 @@ pub fn run(adapter: &str, cmd: EnvCommand) -> Result<()> {
             }
             Ok(())
         }
-        EnvCommand::Rollout { task, envs, steps, policy, seed, record, out } => {
+        EnvCommand::Rollout { task, envs, steps, policy, seed, record, no_record, out } => {
+            let record = if no_record { Vec::new() } else { record };
             if envs == 0 || steps == 0 {
                 bail!("--envs and --steps must be >= 1");
             }
@@ -64,7 +68,9 @@ pub fn run(adapter: &str, cmd: EnvCommand) -> Result<()> {
             let mut env = VecEnv::new(&ctx, config, envs).context("creating the task")?;
             env.reset(&ctx, seed)?;
             let mut body = Vec::new();
-            let (mut episodes, mut falls) = (0usize, 0usize);
+            let (mut episodes, mut falls, mut ended_steps) = (0usize, 0usize, 0usize);
+            let mut length = vec![0usize; envs];
+            let mut reward_sum = 0.0f64;
             for t in 0..steps {
                 let actions: Vec<f32> = if random {
                     (0..env.actions.len() as u32)
@@ -75,9 +81,22 @@ pub fn run(adapter: &str, cmd: EnvCommand) -> Result<()> {
                 };
                 env.write_actions(&ctx, &actions)?;
                 env.step(&ctx, 1);
+                let rdone = env.rdone.read(&ctx)?;
+                for e in 0..envs {
+                    length[e] += 1;
+                    reward_sum += rdone[3 * e] as f64;
+                    let (term, trunc) = (rdone[3 * e + 1] != 0.0, rdone[3 * e + 2] != 0.0);
+                    if term || trunc {
+                        episodes += 1;
+                        falls += term as usize;
+                        ended_steps += length[e];
+                        length[e] = 0;
+                    }
+                }
+                if record.is_empty() {
+                    continue;
+                }
                 let rows = env.read(&ctx)?;
-                episodes += rows.iter().filter(|r| r.terminated || r.truncated).count();
-                falls += rows.iter().filter(|r| r.terminated).count();
                 for &e in &record {
                     let r = &rows[e];
                     let terms: serde_json::Map<String, serde_json::Value> =
@@ -92,9 +111,18 @@ pub fn run(adapter: &str, cmd: EnvCommand) -> Result<()> {
                     body.push(b'\n');
                 }
             }
+            let mean_len = if episodes > 0 { ended_steps as f64 / episodes as f64 } else { f64::NAN };
+            let summary = json!({
+                "summary": true, "task": task, "policy": policy, "envs": envs, "steps": steps, "seed": seed,
+                "episodes_ended": episodes, "terminated": falls, "truncated": episodes - falls,
+                "mean_episode_length": mean_len, "mean_reward_per_step": reward_sum / (envs * steps) as f64,
+            });
+            body.extend_from_slice(summary.to_string().as_bytes());
+            body.push(b'\n');
             write_atomic(&out, &body)?;
             eprintln!(
-                "{task}: {steps} steps × {envs} envs, {episodes} episodes ended ({falls} terminated), wrote {}",
+                "{task}: {steps} steps × {envs} envs, {policy} policy: {episodes} episodes ended ({falls} terminated), \
+                 mean length of ended episodes {mean_len:.1} steps; wrote {}",
                 out.display()
             );
             Ok(())
@@ -102,23 +130,19 @@ pub fn run(adapter: &str, cmd: EnvCommand) -> Result<()> {
     }
 }
 
-pub fn bench(adapter: &str, task: &str, envs: &[usize], steps: usize) -> Result<()> {
+pub fn bench(adapter: &str, task: &str, envs: &[usize], steps: usize, reps: usize) -> Result<()> {
     let config = TaskConfig::preset(task)?;
     let ctx = context(adapter)?;
-    let model = lift::robot::RobotModel::load(&config.robot)?;
-    let sim_config = lift::sim::SimConfig { friction: config.nominal_friction, ..Default::default() };
     let mut out = Vec::new();
     for &n in envs {
         if n == 0 || steps == 0 {
             bail!("--envs and --steps must be positive");
         }
-        let e =
-            lift::bench::env(&ctx, &config, n, steps).with_context(|| format!("bench env at {n} envs"))?;
-        let s = lift::bench::sim(&ctx, &model, &sim_config, n, steps)
-            .with_context(|| format!("bench sim at {n} envs"))?;
+        let (e, s) = lift::bench::env(&ctx, &config, n, steps, reps)
+            .with_context(|| format!("bench env at {n} envs"))?;
         let overhead = s.items_per_second / e.items_per_second - 1.0;
         eprintln!(
-            "{n:>6} envs: task {:>10.0} env-steps/s, bare simulator {:>10.0}: task overhead {:.1} %",
+            "{n:>6} envs: task {:>10.0} env-steps/s, its simulator alone {:>10.0}: task overhead {:.1} %",
             e.items_per_second,
             s.items_per_second,
             100.0 * overhead

@@ -64,9 +64,12 @@ pub enum BenchCommand {
         /// Comma-separated env counts.
         #[arg(long, default_value = "1024", value_delimiter = ',')]
         envs: Vec<usize>,
-        /// Timed control steps per env count.
+        /// Timed control steps per repetition.
         #[arg(long, default_value_t = 50)]
         steps: usize,
+        /// Repetitions (task and simulator alternated; the fastest of each is reported).
+        #[arg(long, default_value_t = 5)]
+        reps: usize,
     },
     /// Seconds per AdamW update of a critic-sized MLP on each burn backend (backend choice).
     Train {
@@ -180,8 +183,8 @@ pub fn run() -> Result<()> {
             println!("{}", serde_json::to_string_pretty(&out)?);
             Ok(())
         }
-        Command::Bench(BenchCommand::Env { task, envs, steps }) => {
-            env::bench(&cli.adapter, &task, &envs, steps)
+        Command::Bench(BenchCommand::Env { task, envs, steps, reps }) => {
+            env::bench(&cli.adapter, &task, &envs, steps, reps)
         }
         Command::Env(cmd) => env::run(&cli.adapter, cmd),
         Command::Model(cmd) => model::run(cmd),

@@ -8,7 +8,7 @@ use crate::gpu::shader::{compose_with, raw};
 use crate::gpu::{Binding, ComputeKernel, GpuBuffer, GpuContext, GpuError, workgroups_for};
 use crate::gpu_struct;
 use crate::robot::RobotModel;
-use crate::sim::codegen::kinematics_wgsl;
+use crate::sim::codegen::{Topology, kinematics_wgsl};
 use crate::sim::{Simulator, Terrain};
 
 use super::EnvError;
@@ -214,6 +214,18 @@ pub fn frames(model: &RobotModel) -> Result<(Vec<usize>, Vec<FrameParams>), EnvE
     Ok((bodies, out))
 }
 
+/// Contact groups of the generated kinematics: 0 left foot, 1 right foot (by frame role).
+pub fn touch_groups(roles: &[u32]) -> Vec<Option<usize>> {
+    roles
+        .iter()
+        .map(|&r| match r {
+            FRAME_LEFT_CONTACT => Some(0),
+            FRAME_RIGHT_CONTACT => Some(1),
+            _ => None,
+        })
+        .collect()
+}
+
 /// Per-joint task constants, action order.
 pub fn joint_params(model: &RobotModel, default_q: &[f64], action_scale: f64) -> Vec<JointParams> {
     model
@@ -347,8 +359,9 @@ pub struct T1LowDimKernels {
 impl T1LowDimKernels {
     pub const WORKGROUP_SIZE: u32 = 64;
     pub const SHADER: &'static str = "envs/t1_lowdim.wgsl";
-    /// The include replaced by the forward kinematics generated for the model's frames.
-    pub const GENERATED: &'static str = "envs/kinematics_generated.wgsl";
+    /// The include replaced by the task's constants and the forward kinematics generated for
+    /// the model's frames (`generated`).
+    pub const GENERATED: &'static str = "envs/task_generated.wgsl";
 
     pub fn infos() -> Vec<KernelInfo> {
         ["pre_step", "post_step"]
@@ -361,10 +374,30 @@ impl T1LowDimKernels {
             .collect()
     }
 
-    /// The kernel source for a model and its frame bodies.
-    pub fn source(sim: &Simulator, frame_bodies: &[usize]) -> Result<String, GpuError> {
+    /// The generated include: `VARIANT`, `TASK_FLAGS` and `env_kinematics()`.
+    pub fn generated(
+        topology: &Topology,
+        frame_bodies: &[usize],
+        roles: &[u32],
+        params: &TaskParams,
+    ) -> String {
+        format!(
+            "const VARIANT: u32 = {}u;\nconst TASK_FLAGS: u32 = {}u;\n{}",
+            params.variant,
+            params.flags & !FLAG_FORCE_RESET,
+            kinematics_wgsl(topology, frame_bodies, &touch_groups(roles))
+        )
+    }
+
+    /// The kernel source for a model, its sensor frames and the task's parameters.
+    pub fn source(
+        sim: &Simulator,
+        frame_bodies: &[usize],
+        roles: &[u32],
+        params: &TaskParams,
+    ) -> Result<String, GpuError> {
         let consts = sim.buffers.sizes.wgsl();
-        let kin = kinematics_wgsl(&sim.buffers.topology, frame_bodies);
+        let kin = Self::generated(&sim.buffers.topology, frame_bodies, roles, params);
         compose_with(Self::SHADER, &|p| match p {
             "sim/model_sizes.wgsl" => Some(consts.clone()),
             Self::GENERATED => Some(kin.clone()),
@@ -376,17 +409,19 @@ impl T1LowDimKernels {
         ctx: &GpuContext,
         sim: &Simulator,
         frame_bodies: &[usize],
-        params: &wgpu::Buffer,
+        roles: &[u32],
+        params: &TaskParams,
+        params_buf: &wgpu::Buffer,
         b: &TaskBuffers<'_>,
     ) -> Result<Self, GpuError> {
-        let source = Self::source(sim, frame_bodies)?;
+        let source = Self::source(sim, frame_bodies, roles, params)?;
         use Binding::{ReadOnly as R, ReadWrite as W, Uniform as U};
         let layout = [U, R, R, R, R, W, W, W, W, W, R, W, W, W, W, R];
         let pre = ComputeKernel::from_source(ctx, Self::SHADER, &source, "pre_step", &layout)?;
         let post = ComputeKernel::from_source(ctx, Self::SHADER, &source, "post_step", &layout)?;
         let st = &sim.state;
         let buffers = [
-            params,
+            params_buf,
             sim.buffers.bodies.raw(),
             b.frames.raw(),
             b.joints.raw(),

@@ -26,7 +26,8 @@ pub struct EnvStep {
     pub obs: Vec<f32>,
     pub privileged: Vec<f32>,
     pub wm_state: Vec<f32>,
-    /// The same of the state reached by the step, before any auto-reset.
+    /// The same of the state the step reached (before any auto-reset): `final` for a finished
+    /// episode, else the row to act on.
     pub next_obs: Vec<f32>,
     pub next_privileged: Vec<f32>,
     pub next_wm_state: Vec<f32>,
@@ -44,14 +45,15 @@ pub struct VecEnv {
     pub obs_dim: usize,
     pub priv_dim: usize,
     pub wm_dim: usize,
-    /// obs_dim + priv_dim + wm_dim: the row length of `cur` and `next`.
+    /// obs_dim + priv_dim + wm_dim: the row length of `cur` and `final_obs`.
     pub row: usize,
     /// Actions to execute, [N][NU] row-major.
     pub actions: GpuBuffer<f32>,
     /// [N][row]: actor obs | privileged obs | wm state, to act on (after auto-reset).
     pub cur: GpuBuffer<f32>,
-    /// [N][row]: the same of the state each step reached (for bootstrapping).
-    pub next: GpuBuffer<f32>,
+    /// [N][row]: a finished episode's last observation (for bootstrapping through truncation);
+    /// written only for envs whose `rdone` terminated or truncated flag is set.
+    pub final_obs: GpuBuffer<f32>,
     /// [N][3]: reward, terminated, truncated.
     pub rdone: GpuBuffer<f32>,
     /// [N][23]: unscaled reward terms.
@@ -106,7 +108,7 @@ impl VecEnv {
         let task = GpuBuffer::zeroed(ctx, "task state", task_slots(nu) * n)?;
         let actions = GpuBuffer::zeroed(ctx, "actions", nu * n)?;
         let cur = GpuBuffer::zeroed(ctx, "observations", row * n)?;
-        let next = GpuBuffer::zeroed(ctx, "next observations", row * n)?;
+        let final_obs = GpuBuffer::zeroed(ctx, "final observations", row * n)?;
         let rdone = GpuBuffer::zeroed(ctx, "reward and done flags", 3 * n)?;
         let terms = GpuBuffer::zeroed(ctx, "reward terms", REWARD_TERMS.len() * n)?;
         let params_buf = uniform_buffer(ctx, "task params", &params);
@@ -114,6 +116,8 @@ impl VecEnv {
             ctx,
             &sim,
             &frame_bodies,
+            &frame_params.iter().map(|f| f.role).collect::<Vec<_>>(),
+            &params,
             &params_buf,
             &TaskBuffers {
                 frames: &frames_buf,
@@ -121,7 +125,7 @@ impl VecEnv {
                 task: &task,
                 actions: &actions,
                 cur: &cur,
-                next: &next,
+                next: &final_obs,
                 rdone: &rdone,
                 terms: &terms,
                 scales: &scales,
@@ -137,7 +141,7 @@ impl VecEnv {
             row,
             actions,
             cur,
-            next,
+            final_obs,
             rdone,
             terms,
             task,
@@ -242,13 +246,14 @@ impl VecEnv {
     /// Read back everything the last step wrote, per env (a test and tool path, not the loop's).
     pub fn read(&self, ctx: &GpuContext) -> Result<Vec<EnvStep>, EnvError> {
         let (cur, next, rdone, terms) =
-            (self.cur.read(ctx)?, self.next.read(ctx)?, self.rdone.read(ctx)?, self.terms.read(ctx)?);
+            (self.cur.read(ctx)?, self.final_obs.read(ctx)?, self.rdone.read(ctx)?, self.terms.read(ctx)?);
         let (o, p, r) = (self.obs_dim, self.priv_dim, self.row);
         let nt = REWARD_TERMS.len();
         Ok((0..self.num_envs)
             .map(|e| {
                 let c = &cur[e * r..(e + 1) * r];
-                let x = &next[e * r..(e + 1) * r];
+                let done = rdone[3 * e + 1] != 0.0 || rdone[3 * e + 2] != 0.0;
+                let x = if done { &next[e * r..(e + 1) * r] } else { c };
                 EnvStep {
                     obs: c[..o].to_vec(),
                     privileged: c[o..o + p].to_vec(),

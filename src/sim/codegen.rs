@@ -704,9 +704,15 @@ pub fn step_env_wgsl(t: &Topology) -> String {
 /// from `state` and writes, for each frame k (a point fixed to body `frame_bodies[k]` at offset
 /// `frames[k].offset.xyz` in body coordinates), its world position `kin_pos[k]`, the body's
 /// world rotation `kin_rot[k]` (world_from_body), the point's world linear velocity
-/// `kin_vel[k]` and the body's world angular velocity `kin_avel[k]`. The includer provides
+/// `kin_vel[k]` and the body's world angular velocity `kin_avel[k]`; and the actuated joints'
+/// angles and velocities `kin_jq[k]`, `kin_jqd[k]` (action order). The includer provides
 /// `num_envs()`, the `state`, `bodies` and `frames` bindings.
-pub fn kinematics_wgsl(t: &Topology, frame_bodies: &[usize]) -> String {
+///
+/// Frames with `touch_group[k] = Some(g)` are contact spheres (radius `frames[k].offset.w`):
+/// `kin_touch[g]` is 1 when any sphere of group g is below the ground, by the includer's
+/// `fn ground_distance(p: vec3<f32>, radius: f32) -> f32`. Everything is indexed by constants,
+/// so the shader compiler keeps it in registers.
+pub fn kinematics_wgsl(t: &Topology, frame_bodies: &[usize], touch_group: &[Option<usize>]) -> String {
     let mut g = Gen { t, out: String::new(), depth: 0 };
     let nf = frame_bodies.len().max(1);
     g.line(format!(
@@ -719,7 +725,16 @@ pub fn kinematics_wgsl(t: &Topology, frame_bodies: &[usize]) -> String {
     {
         g.line(format!("var<private> kin_{name}: array<{ty}, NFRAME>;"));
     }
+    g.line(format!("const NJOINT: u32 = {}u;", t.actuated.len().max(1)));
+    g.line("var<private> kin_jq: array<f32, NJOINT>;");
+    g.line("var<private> kin_jqd: array<f32, NJOINT>;");
+    let ng = touch_group.iter().flatten().max().map_or(1, |m| m + 1);
+    g.line(format!("const NTOUCH: u32 = {ng}u;"));
+    g.line("var<private> kin_touch: array<f32, NTOUCH>;");
     g.open("fn env_kinematics() {");
+    for k in 0..ng {
+        g.line(format!("kin_touch[{k}] = 0.0;"));
+    }
     g.line("let n = num_envs();");
     for i in 0..t.nq {
         g.line(format!("let q{i} = state[{i}u * n + env_id];"));
@@ -741,6 +756,15 @@ pub fn kinematics_wgsl(t: &Topology, frame_bodies: &[usize]) -> String {
         g.line(format!("kin_rot[{k}] = WR{b};"));
         g.line(format!("kin_vel[{k}] = WR{b} * (v{b}b + cross(w{b}, off{k}));"));
         g.line(format!("kin_avel[{k}] = WR{b} * w{b};"));
+        if let Some(Some(grp)) = touch_group.get(k) {
+            g.line(format!(
+                "kin_touch[{grp}] = max(kin_touch[{grp}], select(0.0, 1.0, ground_distance(kin_pos[{k}], frames[{k}].offset.w) < 0.0));"
+            ));
+        }
+    }
+    for (k, &(b, _)) in t.actuated.iter().enumerate() {
+        g.line(format!("kin_jq[{k}] = q{};", t.q_index[b]));
+        g.line(format!("kin_jqd[{k}] = v{};", t.v_index[b]));
     }
     g.close();
     g.out

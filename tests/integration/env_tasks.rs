@@ -153,9 +153,49 @@ fn check_against_reference(name: &str, seed: u64) {
     let inputs: Vec<TaskInput> = (0..n).map(|e| random_input(&model, config.variant, &mut rng, e)).collect();
     let out = observe(ctx, &env, &inputs);
     let terrain = env.sim.terrain.clone();
+    let task = env.read_task_state(ctx).unwrap();
     let mut contacts = 0;
     for (e, (s, g)) in inputs.iter().zip(&out).enumerate() {
         let r: TaskOutput = evaluate(&config, &model, &terrain, DT, s);
+        if !(r.terminated || r.truncated) {
+            // The task state a continuing episode carries into the next step.
+            let t = &task[e];
+            assert_eq!(t[T_STEP].to_bits(), s.step + 1, "env {e}: step counter");
+            let contact =
+                [r.privileged.get(99).copied().unwrap_or(0.0), r.privileged.get(100).copied().unwrap_or(0.0)];
+            let two_pi = 2.0 * std::f64::consts::PI;
+            let wrap = |x: f64| (x + std::f64::consts::PI) % two_pi - std::f64::consts::PI;
+            let moving = s.command.iter().map(|c| c * c).sum::<f64>().sqrt() > 0.01;
+            let phase = match config.variant {
+                Variant::Joystick if moving => [
+                    wrap(s.phase[0] + two_pi * s.frequency * DT),
+                    wrap(s.phase[1] + two_pi * s.frequency * DT),
+                ],
+                Variant::Joystick => [std::f64::consts::PI; 2],
+                Variant::SimFinetune => [(s.phase[0] + s.frequency * DT) % 1.0, s.phase[1]],
+            };
+            for k in 0..2 {
+                assert!(
+                    close(t[T_PHASE + k], phase[k], 1e-5),
+                    "env {e}: phase {k} {} vs {}",
+                    t[T_PHASE + k],
+                    phase[k]
+                );
+            }
+            if config.variant == Variant::Joystick {
+                for k in 0..2 {
+                    let want = (s.air_time[k] + DT) * (1.0 - contact[k]);
+                    assert!(
+                        close(t[T_AIR + k], want, 1e-5),
+                        "env {e}: air time {k} {} vs {want}",
+                        t[T_AIR + k]
+                    );
+                }
+            }
+            for k in 0..model.nu() {
+                assert!(close(t[T_LAST_ACT + k], s.action[k], 1e-6), "env {e}: last action {k}");
+            }
+        }
         compare("obs", e, &g.next_obs, &r.obs, 2e-4, None);
         compare("privileged", e, &g.next_privileged, &r.privileged, 2e-4, None);
         compare("wm_state", e, &g.next_wm_state, &r.wm_state, 2e-4, None);

@@ -37,11 +37,16 @@ fn generated_step() -> String {
     lift::sim::codegen::step_env_wgsl(&lift::sim::codegen::Topology::of(&model))
 }
 
-/// The task kernels' forward kinematics, generated for t1_12dof and its sensor frames.
+/// The task kernels' generated include, for T1LowDimJoystick on t1_12dof.
 fn generated_kinematics() -> String {
     let model = lift::robot::RobotModel::load("t1_12dof").unwrap();
-    let (bodies, _) = lift::envs::t1_lowdim::frames(&model).unwrap();
-    lift::sim::codegen::kinematics_wgsl(&lift::sim::codegen::Topology::of(&model), &bodies)
+    let (bodies, frames) = lift::envs::t1_lowdim::frames(&model).unwrap();
+    let roles: Vec<u32> = frames.iter().map(|f| f.role).collect();
+    let config = lift::envs::TaskConfig::preset("t1-lowdim-joystick").unwrap();
+    let terrain = lift::sim::Terrain::default();
+    let params =
+        lift::envs::t1_lowdim::task_params(&config, &model, &terrain, 1, 0.02, [0.0, 0.0, -9.81]).unwrap();
+    T1LowDimKernels::generated(&lift::sim::codegen::Topology::of(&model), &bodies, &roles, &params)
 }
 
 fn compose_from_disk(path: &str) -> String {
