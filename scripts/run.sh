@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The main job for now: show the adapter and measure the smoke kernel (JSON on stdout).
+# The main job for now: show the adapter, then measure the simulator and the T1 12-DoF task at
+# 1,024 envs (JSON on stdout). Pretraining (`lift pretrain`) replaces this when it lands.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # Mesa prints a warning per adapter probe without a runtime dir on headless machines.
@@ -7,4 +8,5 @@ if [ -z "${XDG_RUNTIME_DIR:-}" ]; then export XDG_RUNTIME_DIR="${TMPDIR:-/tmp}/l
 bash scripts/setup.sh
 cargo build --release --locked --bin lift
 ./target/release/lift info
-./target/release/lift bench quat
+./target/release/lift bench sim t1_12dof --envs 1024
+./target/release/lift bench env t1-lowdim-joystick --envs 1024
