@@ -97,18 +97,33 @@ pub fn sim(
     }
     ctx.wait_idle()?;
     let seconds = t.elapsed().as_secs_f64();
-    Ok(BenchReport {
-        bench: format!("sim/{}", robot.name),
-        adapter: ctx.summary.name.clone(),
-        adapter_type: ctx.summary.device_type.clone(),
-        backend: ctx.summary.backend.clone(),
-        size: num_envs,
-        items_per_rep: num_envs as u64,
-        reps: steps,
-        seconds,
-        items_per_second: (num_envs * steps) as f64 / seconds,
-        physics_steps_per_second: Some((num_envs * steps) as f64 * config.substeps as f64 / seconds),
-    })
+    Ok(BenchReport::env_steps(ctx, format!("sim/{}", robot.name), num_envs, steps, config.substeps, seconds))
+}
+
+impl BenchReport {
+    /// A simulator or task report: `steps` control steps of `num_envs` envs in `seconds`.
+    pub fn env_steps(
+        ctx: &GpuContext,
+        bench: String,
+        num_envs: usize,
+        steps: usize,
+        substeps: u32,
+        seconds: f64,
+    ) -> Self {
+        let env_steps = (num_envs * steps) as f64;
+        BenchReport {
+            bench,
+            adapter: ctx.summary.name.clone(),
+            adapter_type: ctx.summary.device_type.clone(),
+            backend: ctx.summary.backend.clone(),
+            size: num_envs,
+            items_per_rep: num_envs as u64,
+            reps: steps,
+            seconds,
+            items_per_second: env_steps / seconds,
+            physics_steps_per_second: Some(env_steps * substeps as f64 / seconds),
+        }
+    }
 }
 
 /// Task throughput against the bare simulator on the same envs: `steps` control steps of
@@ -148,18 +163,8 @@ pub fn env(
         best_env = best_env.min(time(&|k| env.step(ctx, k))?);
         best_sim = best_sim.min(time(&|k| env.sim.step(ctx, k))?);
     }
-    let substeps = env.sim.config.substeps as f64;
-    let report = |bench: String, seconds: f64| BenchReport {
-        bench,
-        adapter: ctx.summary.name.clone(),
-        adapter_type: ctx.summary.device_type.clone(),
-        backend: ctx.summary.backend.clone(),
-        size: num_envs,
-        items_per_rep: num_envs as u64,
-        reps: steps,
-        seconds,
-        items_per_second: (num_envs * steps) as f64 / seconds,
-        physics_steps_per_second: Some((num_envs * steps) as f64 * substeps / seconds),
-    };
+    let substeps = env.sim.config.substeps;
+    let report =
+        |bench: String, seconds: f64| BenchReport::env_steps(ctx, bench, num_envs, steps, substeps, seconds);
     Ok((report(format!("env/{}", config.name), best_env), report(format!("sim/{}", config.robot), best_sim)))
 }

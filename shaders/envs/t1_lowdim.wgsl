@@ -31,6 +31,7 @@
 //!include common/spatial.wgsl
 //!include common/terrain.wgsl
 //!include common/rng.wgsl
+//!include common/sim_slots.wgsl
 
 struct TaskParams {
     num_envs: u32,
@@ -148,18 +149,6 @@ const FRAME_RIGHT_FOOT: u32 = 2u;
 const FRAME_LEFT_CONTACT: u32 = 3u;
 const FRAME_RIGHT_CONTACT: u32 = 4u;
 
-// sim env_params and aux slots (as sim/step_physics.wgsl)
-const P_FRICTION: u32 = 0u;
-const P_ADDED_MASS: u32 = 1u;
-const P_MASS_SCALE: u32 = 2u;
-const P_KP: u32 = 2u + NB;
-const P_KD: u32 = 2u + NB + NU;
-const P_DAMPING: u32 = 2u + NB + 2u * NU;
-const P_ARMATURE: u32 = 2u + NB + 3u * NU;
-const P_FRICTIONLOSS: u32 = 2u + NB + 4u * NU;
-const A_STATUS: u32 = 0u;
-const A_QACC: u32 = 1u;
-const A_ACT: u32 = 1u + NV;
 
 // task state slots
 const T_STEP: u32 = 0u;

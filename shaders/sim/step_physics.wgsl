@@ -26,6 +26,7 @@
 //!include common/model_types.wgsl
 //!include common/spatial.wgsl
 //!include common/terrain.wgsl
+//!include common/sim_slots.wgsl
 
 struct SimParams {
     num_envs: u32,
@@ -62,21 +63,6 @@ struct SimParams {
 
 const WORKGROUP_SIZE: u32 = 64u;
 
-// env_params slots
-const P_FRICTION: u32 = 0u;
-const P_ADDED_MASS: u32 = 1u;
-const P_MASS_SCALE: u32 = 2u;
-const P_KP: u32 = 2u + NB;
-const P_KD: u32 = 2u + NB + NU;
-const P_DAMPING: u32 = 2u + NB + 2u * NU;
-const P_ARMATURE: u32 = 2u + NB + 3u * NU;
-const P_FRICTIONLOSS: u32 = 2u + NB + 4u * NU;
-// aux slots
-const A_STATUS: u32 = 0u;
-const A_QACC: u32 = 1u;
-const A_ACT: u32 = 1u + NV;
-const A_CFORCE: u32 = 1u + NV + NU;
-const A_LAMBDA: u32 = 1u + NV + NU + 3u * NC;
 
 // Velocity scale of the smooth friction-loss law (rad/s or m/s).
 const FRICTION_VEL: f32 = 0.05;

@@ -175,16 +175,22 @@ impl Gen<'_> {
         format!("M{}_{}", i.max(j), i.min(j))
     }
 
+    /// `q{i}` and `v{i}` from env `env_id`'s slots of `state` (`n` envs), as `let` or `var`.
+    fn load_state(&mut self, decl: &str) {
+        let t = self.t;
+        for i in 0..t.nq {
+            self.line(format!("{decl} q{i} = state[{i}u * n + env_id];"));
+        }
+        for i in 0..t.nv {
+            self.line(format!("{decl} v{i} = state[{}u * n + env_id];", t.nq + i));
+        }
+    }
+
     fn prelude(&mut self) {
         let t = self.t;
         self.line("let n = params.num_envs;");
         self.line("let dt = params.dt;");
-        for i in 0..t.nq {
-            self.line(format!("var q{i} = state[{i}u * n + env_id];"));
-        }
-        for i in 0..t.nv {
-            self.line(format!("var v{i} = state[{}u * n + env_id];", t.nq + i));
-        }
+        self.load_state("var");
         for b in 0..t.nb() {
             let added = if b == 0 { " + ep(P_ADDED_MASS)" } else { "" };
             self.line(format!("let ms{b} = ep(P_MASS_SCALE + {b}u);"));
@@ -736,12 +742,7 @@ pub fn kinematics_wgsl(t: &Topology, frame_bodies: &[usize], touch_group: &[Opti
         g.line(format!("kin_touch[{k}] = 0.0;"));
     }
     g.line("let n = num_envs();");
-    for i in 0..t.nq {
-        g.line(format!("let q{i} = state[{i}u * n + env_id];"));
-    }
-    for i in 0..t.nv {
-        g.line(format!("let v{i} = state[{}u * n + env_id];", t.nq + i));
-    }
+    g.load_state("let");
     for b in 0..t.nb() {
         g.line(format!(
             "let X{b} = mat3x3<f32>(bodies[{b}].rot0.xyz, bodies[{b}].rot1.xyz, bodies[{b}].rot2.xyz);"
