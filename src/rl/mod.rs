@@ -8,3 +8,4 @@ pub mod dist;
 pub mod normalizer;
 pub mod polyak;
 pub mod replay;
+pub mod sac;

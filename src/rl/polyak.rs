@@ -26,8 +26,8 @@ impl ModuleMapper for Blend {
         let tau = self.tau;
         param.map(|t| {
             let shape = t.shape();
-            let o: Tensor<D> = online.to_device(&t.device()).reshape(shape);
-            t.mul_scalar(1.0 - tau) + o.mul_scalar(tau)
+            let o: Tensor<D> = online.detach().to_device(&t.device()).reshape(shape);
+            (t.detach().mul_scalar(1.0 - tau) + o.mul_scalar(tau)).detach()
         })
     }
 }
