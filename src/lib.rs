@@ -23,6 +23,7 @@ pub fn mirrored_structs() -> Vec<StructLayout> {
         envs::t1_lowdim::TaskParams::layout(),
         envs::t1_lowdim::FrameParams::layout(),
         envs::t1_lowdim::JointParams::layout(),
+        envs::pendulum::PendulumParams::layout(),
     ]
 }
 
@@ -30,5 +31,6 @@ pub fn mirrored_structs() -> Vec<StructLayout> {
 pub fn kernels() -> Vec<KernelInfo> {
     let mut k = vec![sim::kernels::IntegrateQuat::info(), sim::kernels::StepPhysics::info()];
     k.extend(envs::t1_lowdim::T1LowDimKernels::infos());
+    k.push(envs::pendulum::PendulumEnv::info());
     k
 }

@@ -1,6 +1,7 @@
 //! Tasks on the device: the LIFT T1 12-DoF joystick tasks (pretraining and finetune variants,
 //! flat and rough), batched as `VecEnv` over the simulator. docs/tasks.md.
 
+pub mod pendulum;
 pub mod reference;
 pub mod rng;
 pub mod t1_lowdim;

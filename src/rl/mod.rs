@@ -4,6 +4,7 @@
 //! averaging of target networks, and the on-device replay ring buffer. The SAC learner of
 //! issue 6 is built from these.
 
+pub mod check;
 pub mod dist;
 pub mod normalizer;
 pub mod polyak;

@@ -5,6 +5,7 @@ mod burn_share;
 mod env_tasks;
 mod layout;
 mod quat_kernel;
+mod rl_learning;
 mod robot_dynamics;
 mod robot_load;
 mod sim_physics;
