@@ -99,7 +99,8 @@ impl PendulumEnv {
     }
 
     fn dispatch(&self, ctx: &GpuContext) {
-        let mut enc = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("pendulum") });
+        let mut enc =
+            ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("pendulum") });
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
             self.kernel.dispatch(&mut pass, &self.group, workgroups_for(self.num_envs, Self::WORKGROUP_SIZE));
@@ -122,7 +123,11 @@ impl PendulumEnv {
     /// One step of every env with `actions` ([N], in [−1, 1]).
     pub fn step(&self, ctx: &GpuContext, actions: &[f32]) -> Result<(), EnvError> {
         if actions.len() != self.num_envs {
-            return Err(EnvError::Config(format!("pendulum actions: {} values for {} envs", actions.len(), self.num_envs)));
+            return Err(EnvError::Config(format!(
+                "pendulum actions: {} values for {} envs",
+                actions.len(),
+                self.num_envs
+            )));
         }
         self.actions.write(ctx, actions)?;
         self.dispatch(ctx);

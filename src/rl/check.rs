@@ -82,19 +82,31 @@ pub fn evaluate_pendulum(ctx: &GpuContext, sac: &Sac, envs: usize, seed: u32) ->
 }
 
 /// Train SAC on the pendulum and evaluate it.
-pub fn learn_pendulum(ctx: &GpuContext, device: &Device, run: &PendulumRun) -> Result<PendulumReport, EnvError> {
+pub fn learn_pendulum(
+    ctx: &GpuContext,
+    device: &Device,
+    run: &PendulumRun,
+) -> Result<PendulumReport, EnvError> {
     let t0 = std::time::Instant::now();
+    // Network initialisation, policy noise and replay sampling draw from burn's generator.
+    device.seed(run.seed as u64);
     let n = run.envs;
     let mut env = PendulumEnv::new(ctx, n)?;
     env.reset(ctx, run.seed)?;
     let mut sac = Sac::new(run.sac.clone(), 3, 3, 1, device);
     let dev = sac.device.clone();
-    let mut replay = Replay::new(run.iterations * n, &[("obs", 3), ("action", 1), ("reward", 1), ("next_obs", 3), ("terminated", 1)], &dev);
+    let mut replay = Replay::new(
+        run.iterations * n,
+        &[("obs", 3), ("action", 1), ("reward", 1), ("next_obs", 3), ("terminated", 1)],
+        &dev,
+    );
     let mut last = Losses::default();
     let mut obs = env.cur.read(ctx)?;
     for it in 0..run.iterations {
         let actions: Vec<f32> = if it < run.warmup_iterations {
-            (0..n as u32).map(|e| 2.0 * crate::envs::rng::uniform4([e, it as u32, run.seed, 3])[0] - 1.0).collect()
+            (0..n as u32)
+                .map(|e| 2.0 * crate::envs::rng::uniform4([e, it as u32, run.seed, 3])[0] - 1.0)
+                .collect()
         } else {
             sac.act(rows(obs.clone(), 3, &dev), true).into_data().try_to_vec::<f32>().unwrap()
         };

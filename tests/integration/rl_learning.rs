@@ -19,8 +19,16 @@ fn pendulum_kernel_matches_gymnasium_dynamics_and_truncates_at_200_steps() {
     let obs = env.cur.read(ctx).unwrap();
     for e in 0..n {
         let (th, thd, r) = reference_step(start[e][0] as f64, start[e][1] as f64, 2.0 * actions[e] as f64);
-        assert!((s[e][0] as f64 - th).abs() < 1e-5 && (s[e][1] as f64 - thd).abs() < 1e-5, "env {e}: {:?} vs {th}, {thd}", s[e]);
-        assert!((rd[3 * e] as f64 - r).abs() < 1e-4 * (1.0 + r.abs()), "env {e}: reward {} vs {r}", rd[3 * e]);
+        assert!(
+            (s[e][0] as f64 - th).abs() < 1e-5 && (s[e][1] as f64 - thd).abs() < 1e-5,
+            "env {e}: {:?} vs {th}, {thd}",
+            s[e]
+        );
+        assert!(
+            (rd[3 * e] as f64 - r).abs() < 1e-4 * (1.0 + r.abs()),
+            "env {e}: reward {} vs {r}",
+            rd[3 * e]
+        );
         assert!((obs[3 * e] as f64 - th.cos()).abs() < 1e-5 && (obs[3 * e + 2] as f64 - thd).abs() < 1e-5);
     }
     for t in 1..200 {
