@@ -1,6 +1,7 @@
 //! Tasks on the device: the LIFT T1 12-DoF joystick tasks (pretraining and finetune variants,
 //! flat and rough), batched as `VecEnv` over the simulator. docs/tasks.md.
 
+pub mod batch;
 pub mod pendulum;
 pub mod reference;
 pub mod rng;
@@ -8,6 +9,7 @@ pub mod t1_lowdim;
 pub mod task;
 mod vec_env;
 
+pub use batch::{BatchEnv, StepRows};
 pub use task::{CommandMode, REWARD_TERMS, TASKS, TaskConfig, Termination, TerrainKind, Variant};
 pub use vec_env::{EnvStep, VecEnv, rough_terrain};
 

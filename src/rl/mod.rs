@@ -10,3 +10,4 @@ pub mod normalizer;
 pub mod polyak;
 pub mod replay;
 pub mod sac;
+pub mod train;

@@ -1,0 +1,116 @@
+//! `BatchEnv`: what a learner needs of a batched task, implemented by `VecEnv` (the humanoid
+//! tasks) and `PendulumEnv` (the learning check). Rows cross to the host here; a learner on the
+//! simulator's wgpu device can bind the same buffers instead.
+
+use crate::gpu::GpuContext;
+
+use super::EnvError;
+use super::pendulum::PendulumEnv;
+use super::vec_env::VecEnv;
+
+/// One step of every env, row-major [N][dim].
+#[derive(Clone, Debug)]
+pub struct StepRows {
+    /// What to act on next (a fresh episode's first observation where one ended).
+    pub obs: Vec<f32>,
+    pub privileged: Vec<f32>,
+    /// The state each env reached (a finished episode's final observation where one ended).
+    pub next_obs: Vec<f32>,
+    pub next_privileged: Vec<f32>,
+    pub reward: Vec<f32>,
+    pub terminated: Vec<f32>,
+    pub truncated: Vec<f32>,
+}
+
+pub trait BatchEnv {
+    fn num_envs(&self) -> usize;
+    /// (actor observation, privileged observation, action) sizes.
+    fn dims(&self) -> (usize, usize, usize);
+    fn reset(&mut self, ctx: &GpuContext, seed: u32) -> Result<(), EnvError>;
+    /// The rows to act on now: (obs, privileged).
+    fn current(&self, ctx: &GpuContext) -> Result<(Vec<f32>, Vec<f32>), EnvError>;
+    /// Execute `actions` ([N][A], in [−1, 1]) for one control step.
+    fn step_rows(&mut self, ctx: &GpuContext, actions: &[f32]) -> Result<StepRows, EnvError>;
+}
+
+/// Split rows of `row` values into columns [a, b) for each env.
+fn columns(rows: &[f32], row: usize, a: usize, b: usize) -> Vec<f32> {
+    rows.chunks(row).flat_map(|r| r[a..b].iter().copied()).collect()
+}
+
+fn assemble(cur: &[f32], fin: &[f32], rdone: &[f32], row: usize, o: usize, p: usize) -> StepRows {
+    let n = rdone.len() / 3;
+    let mut next = cur.to_vec();
+    for e in 0..n {
+        if rdone[3 * e + 1] != 0.0 || rdone[3 * e + 2] != 0.0 {
+            next[e * row..(e + 1) * row].copy_from_slice(&fin[e * row..(e + 1) * row]);
+        }
+    }
+    StepRows {
+        obs: columns(cur, row, 0, o),
+        privileged: columns(cur, row, o, o + p),
+        next_obs: columns(&next, row, 0, o),
+        next_privileged: columns(&next, row, o, o + p),
+        reward: (0..n).map(|e| rdone[3 * e]).collect(),
+        terminated: (0..n).map(|e| rdone[3 * e + 1]).collect(),
+        truncated: (0..n).map(|e| rdone[3 * e + 2]).collect(),
+    }
+}
+
+impl BatchEnv for VecEnv {
+    fn num_envs(&self) -> usize {
+        self.num_envs
+    }
+
+    fn dims(&self) -> (usize, usize, usize) {
+        (self.obs_dim, self.priv_dim, self.nu())
+    }
+
+    fn reset(&mut self, ctx: &GpuContext, seed: u32) -> Result<(), EnvError> {
+        VecEnv::reset(self, ctx, seed)
+    }
+
+    fn current(&self, ctx: &GpuContext) -> Result<(Vec<f32>, Vec<f32>), EnvError> {
+        let cur = self.cur.read(ctx)?;
+        Ok((
+            columns(&cur, self.row, 0, self.obs_dim),
+            columns(&cur, self.row, self.obs_dim, self.obs_dim + self.priv_dim),
+        ))
+    }
+
+    fn step_rows(&mut self, ctx: &GpuContext, actions: &[f32]) -> Result<StepRows, EnvError> {
+        self.write_actions(ctx, actions)?;
+        self.step(ctx, 1);
+        let (cur, fin, rdone) = (self.cur.read(ctx)?, self.final_obs.read(ctx)?, self.rdone.read(ctx)?);
+        Ok(assemble(&cur, &fin, &rdone, self.row, self.obs_dim, self.priv_dim))
+    }
+}
+
+impl BatchEnv for PendulumEnv {
+    fn num_envs(&self) -> usize {
+        self.num_envs
+    }
+
+    fn dims(&self) -> (usize, usize, usize) {
+        (Self::OBS, Self::OBS, 1)
+    }
+
+    fn reset(&mut self, ctx: &GpuContext, seed: u32) -> Result<(), EnvError> {
+        PendulumEnv::reset(self, ctx, seed)
+    }
+
+    fn current(&self, ctx: &GpuContext) -> Result<(Vec<f32>, Vec<f32>), EnvError> {
+        let cur = self.cur.read(ctx)?;
+        Ok((cur.clone(), cur))
+    }
+
+    fn step_rows(&mut self, ctx: &GpuContext, actions: &[f32]) -> Result<StepRows, EnvError> {
+        self.step(ctx, actions)?;
+        let (cur, fin, rdone) = (self.cur.read(ctx)?, self.final_obs.read(ctx)?, self.rdone.read(ctx)?);
+        // The pendulum's rows are its observation only; the critic sees the same.
+        let mut r = assemble(&cur, &fin, &rdone, Self::OBS, Self::OBS, 0);
+        r.privileged = r.obs.clone();
+        r.next_privileged = r.next_obs.clone();
+        Ok(r)
+    }
+}

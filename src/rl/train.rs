@@ -1,0 +1,210 @@
+//! The SAC training loop over any `BatchEnv`: one batched env step with stochastic actions,
+//! insert N transitions, `updates_per_step` gradient steps on fresh uniform batches once the
+//! replay holds `min_fill` transitions; per-key running normalization of the actor and
+//! privileged observations (raw rows are stored; the current statistics apply at sampling);
+//! bootstrapping through truncation from the final observation, never through termination.
+
+use burn::tensor::{Device, Tensor, TensorData};
+
+use crate::envs::{BatchEnv, EnvError};
+use crate::gpu::GpuContext;
+
+use super::normalizer::RunningNorm;
+use super::replay::Replay;
+use super::sac::{Batch, Losses, Sac, SacConfig};
+
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct TrainConfig {
+    /// Batched env steps (each is `num_envs` transitions).
+    pub iterations: usize,
+    pub updates_per_step: usize,
+    /// Transitions in the replay before updates (and before the policy acts: uniform random
+    /// actions until then).
+    pub min_fill: usize,
+    pub replay_capacity: usize,
+    pub normalize: bool,
+    pub seed: u32,
+    pub sac: SacConfig,
+}
+
+/// Progress after each batched env step.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Progress {
+    pub iteration: usize,
+    pub env_steps: usize,
+    pub updates: u64,
+    /// Mean reward per transition of this step.
+    pub mean_reward: f64,
+    /// Mean undiscounted return of the episodes that ended so far in training (last 100).
+    pub recent_return: Option<f64>,
+    pub losses: Losses,
+    pub seconds: f64,
+}
+
+pub struct Learner {
+    pub sac: Sac,
+    pub obs_norm: RunningNorm,
+    pub priv_norm: RunningNorm,
+    pub normalize: bool,
+}
+
+impl Learner {
+    pub fn new(config: SacConfig, dims: (usize, usize, usize), device: &Device, normalize: bool) -> Self {
+        let sac = Sac::new(config, dims.0, dims.1, dims.2, device);
+        let dev = sac.device.clone();
+        Self {
+            obs_norm: RunningNorm::new(dims.0, &dev),
+            priv_norm: RunningNorm::new(dims.1, &dev),
+            sac,
+            normalize,
+        }
+    }
+
+    fn norm_obs(&self, x: Tensor<2>) -> Tensor<2> {
+        if self.normalize { self.obs_norm.normalize(x) } else { x }
+    }
+
+    fn norm_priv(&self, x: Tensor<2>) -> Tensor<2> {
+        if self.normalize { self.priv_norm.normalize(x) } else { x }
+    }
+
+    /// Actions [N][A] for raw observation rows.
+    pub fn act(&self, obs: Vec<f32>, dim: usize, stochastic: bool) -> Vec<f32> {
+        let x = self.norm_obs(rows(obs, dim, &self.sac.device));
+        self.sac.act(x, stochastic).into_data().try_to_vec::<f32>().unwrap()
+    }
+}
+
+pub fn rows(v: Vec<f32>, cols: usize, dev: &Device) -> Tensor<2> {
+    let n = v.len() / cols.max(1);
+    Tensor::from_data(TensorData::new(v, [n, cols]), dev)
+}
+
+/// Deterministic (mean) actions over every env of `env` from `seed` until each has finished one
+/// episode (or `max_steps`): mean undiscounted return and mean episode length.
+pub fn evaluate<E: BatchEnv>(
+    ctx: &GpuContext,
+    learner: &Learner,
+    env: &mut E,
+    seed: u32,
+    max_steps: usize,
+) -> Result<(f64, f64), EnvError> {
+    let n = env.num_envs();
+    let (o, _, _) = env.dims();
+    env.reset(ctx, seed)?;
+    let (mut obs, _) = env.current(ctx)?;
+    let mut ret = vec![0.0f64; n];
+    let mut len = vec![0usize; n];
+    let mut open = vec![true; n];
+    for _ in 0..max_steps {
+        let a = learner.act(obs, o, false);
+        let r = env.step_rows(ctx, &a)?;
+        for e in 0..n {
+            if !open[e] {
+                continue;
+            }
+            ret[e] += r.reward[e] as f64;
+            len[e] += 1;
+            if r.terminated[e] != 0.0 || r.truncated[e] != 0.0 {
+                open[e] = false;
+            }
+        }
+        if !open.iter().any(|x| *x) {
+            break;
+        }
+        obs = r.obs;
+    }
+    Ok((ret.iter().sum::<f64>() / n as f64, len.iter().sum::<usize>() as f64 / n as f64))
+}
+
+/// Train `learner` on `env` for `config.iterations` batched steps.
+pub fn train<E: BatchEnv>(
+    ctx: &GpuContext,
+    learner: &mut Learner,
+    env: &mut E,
+    config: &TrainConfig,
+    mut on_progress: impl FnMut(&Progress),
+) -> Result<(), EnvError> {
+    let t0 = std::time::Instant::now();
+    let n = env.num_envs();
+    let (o, p, a) = env.dims();
+    let dev = learner.sac.device.clone();
+    dev.seed(config.seed as u64);
+    env.reset(ctx, config.seed)?;
+    let fields = [
+        ("obs", o),
+        ("privileged", p),
+        ("action", a),
+        ("reward", 1),
+        ("next_obs", o),
+        ("next_privileged", p),
+        ("terminated", 1),
+    ];
+    let mut replay = Replay::new(config.replay_capacity.max(n), &fields, &dev);
+    let (mut obs, mut privileged) = env.current(ctx)?;
+    let mut ep_return = vec![0.0f64; n];
+    let mut finished: std::collections::VecDeque<f64> = Default::default();
+    let mut losses = Losses::default();
+    for it in 0..config.iterations {
+        let actions: Vec<f32> = if replay.len < config.min_fill {
+            (0..(n * a) as u32)
+                .map(|i| 2.0 * crate::envs::rng::uniform4([i, it as u32, config.seed, 0x5ac])[0] - 1.0)
+                .collect()
+        } else {
+            learner.act(obs.clone(), o, true)
+        };
+        let r = env.step_rows(ctx, &actions)?;
+        for e in 0..n {
+            ep_return[e] += r.reward[e] as f64;
+            if r.terminated[e] != 0.0 || r.truncated[e] != 0.0 {
+                finished.push_back(ep_return[e]);
+                if finished.len() > 100 {
+                    finished.pop_front();
+                }
+                ep_return[e] = 0.0;
+            }
+        }
+        let mean_reward = r.reward.iter().map(|x| *x as f64).sum::<f64>() / n as f64;
+        let batch = vec![
+            rows(obs, o, &dev),
+            rows(privileged, p, &dev),
+            rows(actions, a, &dev),
+            rows(r.reward, 1, &dev),
+            rows(r.next_obs, o, &dev),
+            rows(r.next_privileged, p, &dev),
+            rows(r.terminated, 1, &dev),
+        ];
+        if learner.normalize {
+            learner.obs_norm.update(batch[0].clone());
+            learner.priv_norm.update(batch[1].clone());
+        }
+        replay.insert(batch);
+        obs = r.obs;
+        privileged = r.privileged;
+        if replay.len >= config.min_fill {
+            for _ in 0..config.updates_per_step {
+                let f = replay.gather(replay.sample_indices(config.sac.batch, &dev));
+                losses = learner.sac.update(Batch {
+                    obs: learner.norm_obs(f[0].clone()),
+                    privileged: learner.norm_priv(f[1].clone()),
+                    action: f[2].clone(),
+                    reward: f[3].clone(),
+                    next_obs: learner.norm_obs(f[4].clone()),
+                    next_privileged: learner.norm_priv(f[5].clone()),
+                    terminated: f[6].clone(),
+                });
+            }
+        }
+        on_progress(&Progress {
+            iteration: it,
+            env_steps: (it + 1) * n,
+            updates: learner.sac.updates,
+            mean_reward,
+            recent_return: (!finished.is_empty())
+                .then(|| finished.iter().sum::<f64>() / finished.len() as f64),
+            losses,
+            seconds: t0.elapsed().as_secs_f64(),
+        });
+    }
+    Ok(())
+}
