@@ -4,6 +4,7 @@
 mod env;
 mod info;
 mod model;
+mod pretrain;
 mod sim;
 
 use anyhow::{Context, Result};
@@ -41,6 +42,8 @@ pub enum Command {
     /// Tasks (batched environments): list them, roll one out.
     #[command(subcommand)]
     Env(env::EnvCommand),
+    /// SAC pretraining on a task (progress on stderr, metrics.jsonl in --out).
+    Pretrain(pretrain::PretrainArgs),
 }
 
 #[derive(Subcommand, Debug)]
@@ -187,6 +190,7 @@ pub fn run() -> Result<()> {
             env::bench(&cli.adapter, &task, &envs, steps, reps)
         }
         Command::Env(cmd) => env::run(&cli.adapter, cmd),
+        Command::Pretrain(args) => pretrain::run(&cli.adapter, args),
         Command::Model(cmd) => model::run(cmd),
         Command::Sim(cmd) => sim::run(&cli.adapter, cmd),
     }

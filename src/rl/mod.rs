@@ -8,6 +8,7 @@ pub mod check;
 pub mod dist;
 pub mod normalizer;
 pub mod polyak;
+pub mod presets;
 pub mod replay;
 pub mod sac;
 pub mod train;

@@ -1,0 +1,118 @@
+//! `lift pretrain`: SAC on a task with a preset from the paper's table, progress on stderr and
+//! JSONL metrics in the run directory.
+
+use std::io::Write;
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+
+use lift::envs::pendulum::PendulumEnv;
+use lift::envs::{BatchEnv, TaskConfig, VecEnv};
+use lift::gpu::{TrainBackend, TrainBackendChoice};
+use lift::rl::presets::{PRESETS, preset};
+use lift::rl::train::{Learner, Progress, evaluate, train};
+
+use super::context;
+
+#[derive(Args, Debug)]
+pub struct PretrainArgs {
+    /// Task: pendulum, or a humanoid task (`lift env list`).
+    #[arg(long)]
+    task: String,
+    /// Hyper-parameter preset (default: the task's own).
+    #[arg(long)]
+    preset: Option<String>,
+    /// Environment steps (transitions) to collect.
+    #[arg(long, default_value_t = 200_000)]
+    steps: usize,
+    /// Parallel envs (default: the preset's).
+    #[arg(long)]
+    envs: Option<usize>,
+    #[arg(long, default_value_t = 0)]
+    seed: u32,
+    /// Run directory for metrics.jsonl and config.json.
+    #[arg(long, default_value = "runs/pretrain")]
+    out: std::path::PathBuf,
+    /// Training backend: auto (wgpu on a GPU, flex on the CPU adapter), wgpu, flex, ndarray.
+    #[arg(long, default_value = "auto")]
+    backend: String,
+}
+
+fn run_on<E: BatchEnv>(
+    ctx: &lift::gpu::GpuContext,
+    env: &mut E,
+    eval_env: &mut E,
+    args: &PretrainArgs,
+    mut config: lift::rl::train::TrainConfig,
+    max_episode: usize,
+) -> Result<()> {
+    let n = env.num_envs();
+    config.iterations = args.steps.div_ceil(n);
+    config.seed = args.seed;
+    let backend = TrainBackend::resolve(args.backend.parse::<TrainBackendChoice>()?, ctx);
+    let device = ctx.train_device(backend)?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("--out {}: cannot create", args.out.display()))?;
+    let cfg_json = serde_json::json!({ "task": args.task, "envs": n, "backend": backend.to_string(),
+        "adapter": ctx.summary.name, "train": config });
+    super::write_atomic(&args.out.join("config.json"), serde_json::to_string_pretty(&cfg_json)?.as_bytes())?;
+    let metrics_path = args.out.join("metrics.jsonl");
+    let mut metrics = std::io::BufWriter::new(
+        std::fs::File::create(&metrics_path)
+            .with_context(|| format!("{}: cannot create", metrics_path.display()))?,
+    );
+    let mut learner = Learner::new(config.sac.clone(), env.dims(), &device, config.normalize);
+    let bar = indicatif::ProgressBar::new(config.iterations as u64);
+    bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap());
+    let mut err = None;
+    train(ctx, &mut learner, env, &config, |p: &Progress| {
+        let sps = p.env_steps as f64 / p.seconds.max(1e-9);
+        bar.set_position(p.iteration as u64 + 1);
+        bar.set_message(format!(
+            "env-steps {} ({sps:.0}/s), updates {} ({:.1}/s), return {}, α {:.4}, critic {:.4}, actor {:.3}",
+            p.env_steps,
+            p.updates,
+            p.updates as f64 / p.seconds.max(1e-9),
+            p.recent_return.map_or("-".into(), |r| format!("{r:.2}")),
+            p.losses.alpha_value,
+            p.losses.critic,
+            p.losses.actor
+        ));
+        if let Err(e) = writeln!(metrics, "{}", serde_json::to_string(p).unwrap()) {
+            err.get_or_insert(e);
+        }
+    })?;
+    bar.finish();
+    if let Some(e) = err {
+        bail!("{}: {e}", metrics_path.display());
+    }
+    metrics.flush()?;
+    let (ret, len) = evaluate(ctx, &learner, eval_env, args.seed + 1000, max_episode)?;
+    let summary = serde_json::json!({ "eval_return": ret, "eval_episode_length": len,
+        "env_steps": config.iterations * n, "updates": learner.sac.updates });
+    eprintln!("evaluation (deterministic actions): mean return {ret:.2}, mean episode length {len:.1}");
+    println!("{summary}");
+    Ok(())
+}
+
+pub fn run(adapter: &str, args: PretrainArgs) -> Result<()> {
+    let name = args.preset.clone().unwrap_or_else(|| args.task.clone());
+    let Some((envs, config)) = preset(&name) else {
+        bail!("--preset: unknown `{name}` (expected one of {})", PRESETS.join(", "));
+    };
+    let envs = args.envs.unwrap_or(envs);
+    if envs == 0 || args.steps == 0 {
+        bail!("--envs and --steps must be >= 1");
+    }
+    let ctx = context(adapter)?;
+    if args.task == "pendulum" {
+        let mut env = PendulumEnv::new(&ctx, envs)?;
+        let mut eval_env = PendulumEnv::new(&ctx, 32)?;
+        return run_on(&ctx, &mut env, &mut eval_env, &args, config, 200);
+    }
+    let task = TaskConfig::preset(&args.task)?;
+    let len = task.episode_length as usize;
+    let mut env = VecEnv::new(&ctx, task.clone(), envs)?;
+    let mut eval_env = VecEnv::new(&ctx, task, envs.min(1024))?;
+    run_on(&ctx, &mut env, &mut eval_env, &args, config, len)
+}

@@ -1,0 +1,59 @@
+//! Training presets from the paper's table (appendix "Pretraining Details of SAC"), by task.
+
+use super::sac::SacConfig;
+use super::train::TrainConfig;
+
+/// (envs, training config) of a preset; names as `--preset` takes them.
+pub fn preset(name: &str) -> Option<(usize, TrainConfig)> {
+    let paper = |envs: usize,
+                 batch: usize,
+                 utd: usize,
+                 gamma: f64,
+                 tau: f64,
+                 lr: [f64; 3],
+                 coef: f64,
+                 log_alpha: f64,
+                 scale: f64| {
+        (
+            envs,
+            TrainConfig {
+                iterations: 0,
+                updates_per_step: utd,
+                min_fill: 8192,
+                replay_capacity: 1_000_000,
+                normalize: true,
+                seed: 0,
+                sac: SacConfig {
+                    actor_hidden: vec![512, 256, 128],
+                    critic_hidden: vec![1024, 512, 256],
+                    gamma,
+                    tau,
+                    lr_actor: lr[0],
+                    lr_critic: lr[1],
+                    lr_alpha: lr[2],
+                    target_entropy_coef: coef,
+                    init_log_alpha: log_alpha,
+                    reward_scale: scale,
+                    batch,
+                },
+            },
+        )
+    };
+    Some(match name {
+        "t1-lowdim-joystick" | "t1-lowdim-sim-finetune" => {
+            paper(1000, 1024, 9, 0.987, 0.024, [1.03e-4, 1.00e-4, 9.97e-3], 0.50, -3.35, 1.0)
+        }
+        "joystick" => paper(4096, 16384, 19, 0.982, 0.002, [1.70e-4, 1.88e-4, 6.44e-4], 0.40, -3.00, 16.0),
+        "t1-joystick-flat" => {
+            paper(4096, 16384, 16, 0.982, 0.007, [2.05e-4, 1.37e-4, 6.41e-4], 0.17, -6.05, 32.0)
+        }
+        "pendulum" => {
+            let run = super::check::PendulumRun::default();
+            (run.envs, run.train)
+        }
+        _ => return None,
+    })
+}
+
+pub const PRESETS: [&str; 5] =
+    ["t1-lowdim-joystick", "t1-lowdim-sim-finetune", "joystick", "t1-joystick-flat", "pendulum"];
