@@ -10,7 +10,8 @@ use lift::envs::pendulum::PendulumEnv;
 use lift::envs::{BatchEnv, TaskConfig, VecEnv};
 use lift::gpu::{TrainBackend, TrainBackendChoice};
 use lift::rl::presets::{PRESETS, preset};
-use lift::rl::train::{Learner, Progress, evaluate, train};
+use lift::rl::train::{Learner, Progress, evaluate, log_fields, train};
+use lift::rl::translog::TransitionLog;
 
 use super::context;
 
@@ -33,6 +34,10 @@ pub struct PretrainArgs {
     /// Run directory for metrics.jsonl and config.json.
     #[arg(long, default_value = "runs/pretrain")]
     out: std::path::PathBuf,
+    /// Log every transition (privileged / world-model states, actions, rewards, done flags) as
+    /// .npy chunks with a manifest.json in this directory, for world-model pretraining.
+    #[arg(long)]
+    log_transitions: Option<std::path::PathBuf>,
     /// Training backend: auto (wgpu on a GPU, flex on the CPU adapter), wgpu, flex, ndarray.
     #[arg(long, default_value = "auto")]
     backend: String,
@@ -64,8 +69,15 @@ fn run_on<E: BatchEnv>(
     let mut learner = Learner::new(config.sac.clone(), env.dims(), &device, config.normalize);
     let bar = indicatif::ProgressBar::new(config.iterations as u64);
     bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap());
+    let mut log = match &args.log_transitions {
+        Some(dir) => Some(
+            TransitionLog::create(dir, &log_fields(env), 65_536, cfg_json.clone())
+                .with_context(|| format!("--log-transitions {}", dir.display()))?,
+        ),
+        None => None,
+    };
     let mut err = None;
-    train(ctx, &mut learner, env, &config, |p: &Progress| {
+    train(ctx, &mut learner, env, &config, log.as_mut(), |p: &Progress| {
         let sps = p.env_steps as f64 / p.seconds.max(1e-9);
         bar.set_position(p.iteration as u64 + 1);
         bar.set_message(format!(
@@ -83,6 +95,10 @@ fn run_on<E: BatchEnv>(
         }
     })?;
     bar.finish();
+    if let Some(mut l) = log {
+        l.finish().with_context(|| format!("--log-transitions {}", l.dir.display()))?;
+        eprintln!("transitions logged to {}", l.dir.display());
+    }
     if let Some(e) = err {
         bail!("{}: {e}", metrics_path.display());
     }

@@ -17,6 +17,9 @@ pub struct StepRows {
     /// The state each env reached (a finished episode's final observation where one ended).
     pub next_obs: Vec<f32>,
     pub next_privileged: Vec<f32>,
+    /// World-model state to act on / reached ([N][wm_dim]; empty for tasks without one).
+    pub wm_state: Vec<f32>,
+    pub next_wm_state: Vec<f32>,
     pub reward: Vec<f32>,
     pub terminated: Vec<f32>,
     pub truncated: Vec<f32>,
@@ -26,9 +29,17 @@ pub trait BatchEnv {
     fn num_envs(&self) -> usize;
     /// (actor observation, privileged observation, action) sizes.
     fn dims(&self) -> (usize, usize, usize);
+    /// Size of the task's world-model state (0: none).
+    fn wm_dim(&self) -> usize {
+        0
+    }
     fn reset(&mut self, ctx: &GpuContext, seed: u32) -> Result<(), EnvError>;
     /// The rows to act on now: (obs, privileged).
     fn current(&self, ctx: &GpuContext) -> Result<(Vec<f32>, Vec<f32>), EnvError>;
+    /// The world-model state rows to act on now (empty without one).
+    fn current_wm(&self, _ctx: &GpuContext) -> Result<Vec<f32>, EnvError> {
+        Ok(Vec::new())
+    }
     /// Execute `actions` ([N][A], in [−1, 1]) for one control step.
     fn step_rows(&mut self, ctx: &GpuContext, actions: &[f32]) -> Result<StepRows, EnvError>;
 }
@@ -51,6 +62,8 @@ fn assemble(cur: &[f32], fin: &[f32], rdone: &[f32], row: usize, o: usize, p: us
         privileged: columns(cur, row, o, o + p),
         next_obs: columns(&next, row, 0, o),
         next_privileged: columns(&next, row, o, o + p),
+        wm_state: columns(cur, row, o + p, row),
+        next_wm_state: columns(&next, row, o + p, row),
         reward: (0..n).map(|e| rdone[3 * e]).collect(),
         terminated: (0..n).map(|e| rdone[3 * e + 1]).collect(),
         truncated: (0..n).map(|e| rdone[3 * e + 2]).collect(),
@@ -66,8 +79,17 @@ impl BatchEnv for VecEnv {
         (self.obs_dim, self.priv_dim, self.nu())
     }
 
+    fn wm_dim(&self) -> usize {
+        self.wm_dim
+    }
+
     fn reset(&mut self, ctx: &GpuContext, seed: u32) -> Result<(), EnvError> {
         VecEnv::reset(self, ctx, seed)
+    }
+
+    fn current_wm(&self, ctx: &GpuContext) -> Result<Vec<f32>, EnvError> {
+        let cur = self.cur.read(ctx)?;
+        Ok(columns(&cur, self.row, self.obs_dim + self.priv_dim, self.row))
     }
 
     fn current(&self, ctx: &GpuContext) -> Result<(Vec<f32>, Vec<f32>), EnvError> {

@@ -12,3 +12,4 @@ pub mod presets;
 pub mod replay;
 pub mod sac;
 pub mod train;
+pub mod translog;

@@ -12,6 +12,7 @@ use crate::gpu::GpuContext;
 use super::normalizer::RunningNorm;
 use super::replay::Replay;
 use super::sac::{Batch, Losses, Sac, SacConfig};
+use super::translog::TransitionLog;
 
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct TrainConfig {
@@ -117,12 +118,32 @@ pub fn evaluate<E: BatchEnv>(
     Ok((ret.iter().sum::<f64>() / n as f64, len.iter().sum::<usize>() as f64 / n as f64))
 }
 
-/// Train `learner` on `env` for `config.iterations` batched steps.
+/// The fields of a transition log of `env`: privileged state, world-model state (if the task
+/// has one), action, the next states, reward, terminated, truncated.
+pub fn log_fields<E: BatchEnv>(env: &E) -> Vec<(&'static str, usize)> {
+    let (_, p, a) = env.dims();
+    let w = env.wm_dim();
+    let mut f = vec![("privileged", p)];
+    if w > 0 {
+        f.push(("wm_state", w));
+    }
+    f.push(("action", a));
+    f.push(("next_privileged", p));
+    if w > 0 {
+        f.push(("next_wm_state", w));
+    }
+    f.extend([("reward", 1), ("terminated", 1), ("truncated", 1)]);
+    f
+}
+
+/// Train `learner` on `env` for `config.iterations` batched steps, logging every transition to
+/// `log` when given (fields as `log_fields`).
 pub fn train<E: BatchEnv>(
     ctx: &GpuContext,
     learner: &mut Learner,
     env: &mut E,
     config: &TrainConfig,
+    mut log: Option<&mut TransitionLog>,
     mut on_progress: impl FnMut(&Progress),
 ) -> Result<(), EnvError> {
     let t0 = std::time::Instant::now();
@@ -142,6 +163,8 @@ pub fn train<E: BatchEnv>(
     ];
     let mut replay = Replay::new(config.replay_capacity.max(n), &fields, &dev);
     let (mut obs, mut privileged) = env.current(ctx)?;
+    let mut wm = env.current_wm(ctx)?;
+    let logs_wm = env.wm_dim() > 0;
     let mut ep_return = vec![0.0f64; n];
     let mut finished: std::collections::VecDeque<f64> = Default::default();
     let mut losses = Losses::default();
@@ -165,6 +188,20 @@ pub fn train<E: BatchEnv>(
             }
         }
         let mean_reward = r.reward.iter().map(|x| *x as f64).sum::<f64>() / n as f64;
+        if let Some(log) = log.as_deref_mut() {
+            let mut f: Vec<&[f32]> = vec![&privileged];
+            if logs_wm {
+                f.push(&wm);
+            }
+            f.push(&actions);
+            f.push(&r.next_privileged);
+            if logs_wm {
+                f.push(&r.next_wm_state);
+            }
+            f.extend([&r.reward[..], &r.terminated, &r.truncated]);
+            log.push(n, &f)
+                .map_err(|e| EnvError::Config(format!("--log-transitions {}: {e}", log.dir.display())))?;
+        }
         let batch = vec![
             rows(obs, o, &dev),
             rows(privileged, p, &dev),
@@ -181,6 +218,7 @@ pub fn train<E: BatchEnv>(
         replay.insert(batch);
         obs = r.obs;
         privileged = r.privileged;
+        wm = r.wm_state;
         if replay.len >= config.min_fill {
             for _ in 0..config.updates_per_step {
                 let f = replay.gather(replay.sample_indices(config.sac.batch, &dev));
