@@ -172,7 +172,7 @@ pub fn run() -> Result<()> {
                     lift::gpu::TrainBackendChoice::Ndarray => lift::gpu::TrainBackend::Ndarray,
                 };
                 let device = ctx.train_device(backend)?;
-                let (secs, loss) = lift::gpu::train_probe::time_updates(&device, &sizes, batch, 3, updates);
+                let (secs, loss) = lift::rl::train_probe::time_updates(&device, &sizes, batch, 3, updates);
                 eprintln!(
                     "{backend}: {:.1} ms per update ({:.1} updates/s), final loss {loss:.4}",
                     secs * 1e3,

@@ -8,7 +8,6 @@ mod context;
 mod kernel;
 pub mod layout;
 pub mod shader;
-pub mod train_probe;
 
 pub use buffer::{GpuBuffer, uniform_buffer};
 pub use burn_device::{TrainBackend, TrainBackendChoice, with_tensor_buffer};

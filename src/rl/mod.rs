@@ -12,4 +12,5 @@ pub mod presets;
 pub mod replay;
 pub mod sac;
 pub mod train;
+pub mod train_probe;
 pub mod translog;

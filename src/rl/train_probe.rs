@@ -1,35 +1,11 @@
-//! A training-step probe for choosing the burn backend: an MLP of the paper's critic size
+//! A training-step probe for choosing the burn backend: SAC's MLP at the paper's critic size
 //! trained with AdamW on random regression data, timed per update. Written once against
 //! `burn::tensor::Device`; the device decides the backend (wgpu, flex, ndarray).
 
-use burn::module::Module;
-use burn::nn::{Linear, LinearConfig};
 use burn::optim::{AdamWConfig, GradientsParams};
-use burn::tensor::activation::silu;
 use burn::tensor::{Device, Tensor, TensorData};
 
-/// An MLP with swish activations (the networks of `rl` will use the same pattern).
-#[derive(Module, Debug)]
-pub struct ProbeMlp {
-    layers: Vec<Linear>,
-}
-
-impl ProbeMlp {
-    pub fn new(sizes: &[usize], device: &Device) -> Self {
-        Self { layers: sizes.windows(2).map(|w| LinearConfig::new(w[0], w[1]).init(device)).collect() }
-    }
-
-    pub fn forward(&self, mut x: Tensor<2>) -> Tensor<2> {
-        let last = self.layers.len() - 1;
-        for (i, l) in self.layers.iter().enumerate() {
-            x = l.forward(x);
-            if i < last {
-                x = silu(x);
-            }
-        }
-        x
-    }
-}
+use super::sac::Mlp;
 
 /// Seconds per AdamW update of an MLP `sizes` on a batch of `batch` rows (after `warmup`
 /// updates), and the final loss (to show the updates learn).
@@ -42,7 +18,7 @@ pub fn time_updates(
 ) -> (f64, f32) {
     let dev = device.clone().autodiff();
     let (d_in, d_out) = (sizes[0], *sizes.last().unwrap());
-    let mut model = ProbeMlp::new(sizes, &dev);
+    let mut model = Mlp::new(sizes, &dev);
     let mut optim = AdamWConfig::new().init();
     let mut s = 0x2545_F491_4F6C_DD1Du64;
     let mut rand = |n: usize| -> Vec<f32> {
