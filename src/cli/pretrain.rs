@@ -9,13 +9,14 @@ use clap::Args;
 use lift::envs::pendulum::PendulumEnv;
 use lift::envs::{BatchEnv, TaskConfig, VecEnv};
 use lift::gpu::{TrainBackend, TrainBackendChoice};
+use lift::rl::checkpoint;
 use lift::rl::presets::{PRESETS, preset};
-use lift::rl::train::{Learner, Progress, evaluate, log_fields, train};
+use lift::rl::train::{CheckpointPlan, Learner, Progress, evaluate, log_fields, train};
 use lift::rl::translog::TransitionLog;
 
 use super::context;
 
-#[derive(Args, Debug)]
+#[derive(Args, Debug, Clone)]
 pub struct PretrainArgs {
     /// Task: pendulum, or a humanoid task (`lift env list`).
     #[arg(long)]
@@ -38,6 +39,13 @@ pub struct PretrainArgs {
     /// .npy chunks with a manifest.json in this directory, for world-model pretraining.
     #[arg(long)]
     log_transitions: Option<std::path::PathBuf>,
+    /// Continue the run in this directory from its checkpoint (its config; --steps is the new
+    /// total). A missing, corrupt or mismatched checkpoint is an error.
+    #[arg(long)]
+    resume: Option<std::path::PathBuf>,
+    /// Checkpoint every this many batched env steps (and at the end) into --out/checkpoint.
+    #[arg(long, default_value_t = 100)]
+    checkpoint_every: usize,
     /// Training backend: auto (wgpu on a GPU, flex on the CPU adapter), wgpu, flex, ndarray.
     #[arg(long, default_value = "auto")]
     backend: String,
@@ -52,22 +60,57 @@ fn run_on<E: BatchEnv>(
     max_episode: usize,
 ) -> Result<()> {
     let n = env.num_envs();
-    config.iterations = args.steps.div_ceil(n);
-    config.seed = args.seed;
     let backend = TrainBackend::resolve(args.backend.parse::<TrainBackendChoice>()?, ctx);
     let device = ctx.train_device(backend)?;
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("--out {}: cannot create", args.out.display()))?;
+    let (mut learner, start) = match &args.resume {
+        Some(dir) => {
+            let (l, st) = checkpoint::load(dir, env.dims(), &device)
+                .with_context(|| format!("--resume {}", dir.display()))?;
+            if st.task != args.task {
+                bail!(
+                    "--resume {}: the checkpoint is of task `{}`, not `{}`",
+                    dir.display(),
+                    st.task,
+                    args.task
+                );
+            }
+            let saved_envs = st.env_steps / st.iterations_done.max(1);
+            if saved_envs != n {
+                bail!(
+                    "--resume {}: the checkpoint ran {saved_envs} envs, this run has {n} (--envs)",
+                    dir.display()
+                );
+            }
+            config = st.config.clone();
+            eprintln!("resuming {} at {} env-steps ({} updates)", dir.display(), st.env_steps, l.sac.updates);
+            (l, st.iterations_done)
+        }
+        None => {
+            config.seed = args.seed;
+            (Learner::new(config.sac.clone(), env.dims(), &device, config.normalize), 0)
+        }
+    };
+    config.iterations = args.steps.div_ceil(n);
+    if start >= config.iterations {
+        bail!("--steps {}: the checkpoint is already at {} env-steps", args.steps, start * n);
+    }
+    // A resumed run continues in its own directory.
+    let out = args.resume.clone().unwrap_or_else(|| args.out.clone());
+    std::fs::create_dir_all(&out).with_context(|| format!("--out {}: cannot create", out.display()))?;
     let cfg_json = serde_json::json!({ "task": args.task, "envs": n, "backend": backend.to_string(),
         "adapter": ctx.summary.name, "train": config });
-    super::write_atomic(&args.out.join("config.json"), serde_json::to_string_pretty(&cfg_json)?.as_bytes())?;
-    let metrics_path = args.out.join("metrics.jsonl");
+    super::write_atomic(&out.join("config.json"), serde_json::to_string_pretty(&cfg_json)?.as_bytes())?;
+    let metrics_path = out.join("metrics.jsonl");
+    // Appended to on resume, so the metrics of the whole run stay in one file.
     let mut metrics = std::io::BufWriter::new(
-        std::fs::File::create(&metrics_path)
-            .with_context(|| format!("{}: cannot create", metrics_path.display()))?,
+        std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&metrics_path)
+            .with_context(|| format!("{}: cannot open", metrics_path.display()))?,
     );
-    let mut learner = Learner::new(config.sac.clone(), env.dims(), &device, config.normalize);
     let bar = indicatif::ProgressBar::new(config.iterations as u64);
+    bar.set_position(start as u64);
     bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap());
     let mut log = match &args.log_transitions {
         Some(dir) => Some(
@@ -77,7 +120,8 @@ fn run_on<E: BatchEnv>(
         None => None,
     };
     let mut err = None;
-    train(ctx, &mut learner, env, &config, log.as_mut(), |p: &Progress| {
+    let plan = CheckpointPlan { run_dir: &out, every: args.checkpoint_every, task: &args.task };
+    train(ctx, &mut learner, env, &config, start, log.as_mut(), Some(&plan), |p: &Progress| {
         let sps = p.env_steps as f64 / p.seconds.max(1e-9);
         bar.set_position(p.iteration as u64 + 1);
         bar.set_message(format!(

@@ -67,7 +67,7 @@ pub fn learn_pendulum(
     let mut env = PendulumEnv::new(ctx, run.envs)?;
     let mut learner = Learner::new(run.train.sac.clone(), (3, 3, 1), device, run.train.normalize);
     let mut last = Losses::default();
-    train(ctx, &mut learner, &mut env, &run.train, None, |p| last = p.losses)?;
+    train(ctx, &mut learner, &mut env, &run.train, 0, None, None, |p| last = p.losses)?;
     let mut eval_env = PendulumEnv::new(ctx, run.eval_envs)?;
     let (eval_return, _) = evaluate(ctx, &learner, &mut eval_env, run.train.seed + 1000, 200)?;
     Ok(PendulumReport {

@@ -5,6 +5,7 @@
 //! issue 6 is built from these.
 
 pub mod check;
+pub mod checkpoint;
 pub mod dist;
 pub mod normalizer;
 pub mod polyak;

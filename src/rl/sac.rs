@@ -184,6 +184,25 @@ impl Sac {
         }
     }
 
+    /// The optimizers' states (actor, critic, temperature), for checkpoints.
+    pub fn optimizer_records(
+        &self,
+    ) -> (burn::optim::OptimizerRecord, burn::optim::OptimizerRecord, burn::optim::OptimizerRecord) {
+        (self.opt_actor.to_record(), self.opt_critic.to_record(), self.opt_alpha.to_record())
+    }
+
+    pub fn load_optimizer_records(
+        &mut self,
+        actor: burn::optim::OptimizerRecord,
+        critic: burn::optim::OptimizerRecord,
+        alpha: burn::optim::OptimizerRecord,
+    ) {
+        let take = |o: &mut ModuleOptimizer| std::mem::replace(o, AdamWConfig::new().init());
+        self.opt_actor = take(&mut self.opt_actor).load_record(actor);
+        self.opt_critic = take(&mut self.opt_critic).load_record(critic);
+        self.opt_alpha = take(&mut self.opt_alpha).load_record(alpha);
+    }
+
     pub fn alpha(&self) -> f32 {
         self.temperature.log_alpha.val().exp().into_scalar::<f32>()
     }

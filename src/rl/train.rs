@@ -136,22 +136,35 @@ pub fn log_fields<E: BatchEnv>(env: &E) -> Vec<(&'static str, usize)> {
     f
 }
 
-/// Train `learner` on `env` for `config.iterations` batched steps, logging every transition to
-/// `log` when given (fields as `log_fields`).
+/// Where and how often `train` writes checkpoints (`rl::checkpoint`).
+pub struct CheckpointPlan<'a> {
+    pub run_dir: &'a std::path::Path,
+    /// Every this many batched steps (0: only at the end).
+    pub every: usize,
+    pub task: &'a str,
+}
+
+/// Train `learner` on `env` from batched step `start` to `config.iterations`, logging every
+/// transition to `log` when given (fields as `log_fields`) and checkpointing per `checkpoint`.
+/// A resumed learner (updates > 0) acts with its policy at once; updates wait until the
+/// (not checkpointed) replay holds `min_fill` transitions again.
+#[allow(clippy::too_many_arguments)]
 pub fn train<E: BatchEnv>(
     ctx: &GpuContext,
     learner: &mut Learner,
     env: &mut E,
     config: &TrainConfig,
+    start: usize,
     mut log: Option<&mut TransitionLog>,
+    checkpoint: Option<&CheckpointPlan<'_>>,
     mut on_progress: impl FnMut(&Progress),
 ) -> Result<(), EnvError> {
     let t0 = std::time::Instant::now();
     let n = env.num_envs();
     let (o, p, a) = env.dims();
     let dev = learner.sac.device.clone();
-    dev.seed(config.seed as u64);
-    env.reset(ctx, config.seed)?;
+    dev.seed(config.seed as u64 + start as u64);
+    env.reset(ctx, config.seed.wrapping_add(start as u32))?;
     let fields = [
         ("obs", o),
         ("privileged", p),
@@ -168,8 +181,8 @@ pub fn train<E: BatchEnv>(
     let mut ep_return = vec![0.0f64; n];
     let mut finished: std::collections::VecDeque<f64> = Default::default();
     let mut losses = Losses::default();
-    for it in 0..config.iterations {
-        let actions: Vec<f32> = if replay.len < config.min_fill {
+    for it in start..config.iterations {
+        let actions: Vec<f32> = if replay.len < config.min_fill && learner.sac.updates == 0 {
             (0..(n * a) as u32)
                 .map(|i| 2.0 * crate::envs::rng::uniform4([i, it as u32, config.seed, 0x5ac])[0] - 1.0)
                 .collect()
@@ -231,6 +244,14 @@ pub fn train<E: BatchEnv>(
                     next_privileged: learner.norm_priv(f[5].clone()),
                     terminated: f[6].clone(),
                 });
+            }
+        }
+        if let Some(plan) = checkpoint {
+            let done = it + 1;
+            if (plan.every > 0 && done % plan.every == 0) || done == config.iterations {
+                let st = super::checkpoint::state(plan.task, (o, p, a), config, done, done * n);
+                super::checkpoint::save(plan.run_dir, learner, &st)
+                    .map_err(|e| EnvError::Config(e.to_string()))?;
             }
         }
         on_progress(&Progress {

@@ -1,0 +1,273 @@
+//! Checkpoints of a `Learner`: networks, target critics, temperature (burnpack files), the
+//! three optimizers' states, both normalizers, the step counters and the training config.
+//! A checkpoint is written into `checkpoint.tmp/` and renamed over `checkpoint/`, so an
+//! interrupted save leaves the previous one intact. Loading checks the format, the dimensions
+//! and every file, and names what is wrong; it never falls back to a fresh start.
+
+use std::path::{Path, PathBuf};
+
+use burn::module::Module;
+use burn::optim::OptimizerRecord;
+use burn::tensor::Device;
+use serde_json::json;
+
+use super::normalizer::RunningNorm;
+use super::train::{Learner, TrainConfig};
+
+const FORMAT: &str = "lift sac checkpoint 1";
+
+#[derive(Debug, thiserror::Error)]
+pub enum CheckpointError {
+    #[error("checkpoint {path}: {what}")]
+    Bad { path: PathBuf, what: String },
+    #[error("checkpoint {path}: {source}")]
+    Io { path: PathBuf, source: std::io::Error },
+}
+
+fn bad(path: &Path, what: impl Into<String>) -> CheckpointError {
+    CheckpointError::Bad { path: path.to_path_buf(), what: what.into() }
+}
+
+/// What a checkpoint records besides the tensors.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct CheckpointState {
+    pub format: String,
+    pub task: String,
+    /// (actor obs, privileged obs, action) sizes.
+    pub dims: (usize, usize, usize),
+    pub iterations_done: usize,
+    pub env_steps: usize,
+    pub updates: u64,
+    pub config: TrainConfig,
+    pub obs_norm: (f64, Vec<f32>, Vec<f32>),
+    pub priv_norm: (f64, Vec<f32>, Vec<f32>),
+}
+
+fn io(path: &Path) -> impl Fn(std::io::Error) -> CheckpointError + '_ {
+    move |source| CheckpointError::Io { path: path.to_path_buf(), source }
+}
+
+/// Save `learner` under `run_dir/checkpoint/`.
+pub fn save(run_dir: &Path, learner: &Learner, state: &CheckpointState) -> Result<(), CheckpointError> {
+    let tmp = run_dir.join("checkpoint.tmp");
+    let dst = run_dir.join("checkpoint");
+    if tmp.exists() {
+        std::fs::remove_dir_all(&tmp).map_err(io(&tmp))?;
+    }
+    std::fs::create_dir_all(&tmp).map_err(io(&tmp))?;
+    let s = &learner.sac;
+    let rec = |name: &str, r: Result<(), burn::store::RecordError>| {
+        r.map_err(|e| bad(&tmp.join(name), e.to_string()))
+    };
+    rec("actor.bpk", s.actor.clone().save_file(tmp.join("actor.bpk")))?;
+    rec("critic.bpk", s.critic.clone().save_file(tmp.join("critic.bpk")))?;
+    rec("target.bpk", s.target.clone().save_file(tmp.join("target.bpk")))?;
+    rec("temperature.bpk", s.temperature.clone().save_file(tmp.join("temperature.bpk")))?;
+    let (oa, oc, ot) = s.optimizer_records();
+    rec("opt_actor.bin", oa.save(tmp.join("opt_actor.bin")))?;
+    rec("opt_critic.bin", oc.save(tmp.join("opt_critic.bin")))?;
+    rec("opt_alpha.bin", ot.save(tmp.join("opt_alpha.bin")))?;
+    let mut st = state.clone();
+    st.format = FORMAT.into();
+    st.updates = s.updates;
+    st.obs_norm = learner.obs_norm.to_host();
+    st.priv_norm = learner.priv_norm.to_host();
+    let text = serde_json::to_string_pretty(&st).map_err(|e| bad(&tmp, e.to_string()))?;
+    std::fs::write(tmp.join("state.json"), text).map_err(io(&tmp))?;
+    // Swap in: the old checkpoint goes only after the new one is complete.
+    let old = run_dir.join("checkpoint.old");
+    if old.exists() {
+        std::fs::remove_dir_all(&old).map_err(io(&old))?;
+    }
+    if dst.exists() {
+        std::fs::rename(&dst, &old).map_err(io(&dst))?;
+    }
+    std::fs::rename(&tmp, &dst).map_err(io(&dst))?;
+    if old.exists() {
+        std::fs::remove_dir_all(&old).map_err(io(&old))?;
+    }
+    Ok(())
+}
+
+/// Load the checkpoint of `run_dir` into a learner for a task of `dims` on `device`.
+pub fn load(
+    run_dir: &Path,
+    dims: (usize, usize, usize),
+    device: &Device,
+) -> Result<(Learner, CheckpointState), CheckpointError> {
+    let dir = run_dir.join("checkpoint");
+    let state_path = dir.join("state.json");
+    let text = std::fs::read_to_string(&state_path).map_err(io(&state_path))?;
+    let st: CheckpointState =
+        serde_json::from_str(&text).map_err(|e| bad(&state_path, format!("not a lift checkpoint: {e}")))?;
+    if st.format != FORMAT {
+        return Err(bad(&state_path, format!("format `{}`, expected `{FORMAT}`", st.format)));
+    }
+    if st.dims != dims {
+        return Err(bad(
+            &state_path,
+            format!("saved for (obs, privileged, action) = {:?}, the task has {dims:?}", st.dims),
+        ));
+    }
+    let mut learner = Learner::new(st.config.sac.clone(), dims, device, st.config.normalize);
+    let load = |name: &str| dir.join(name);
+    let s = &mut learner.sac;
+    let m = |name: &str, e: burn::store::RecordError| bad(&load(name), e.to_string());
+    s.actor = s.actor.clone().try_load_file(load("actor.bpk")).map_err(|e| m("actor.bpk", e))?;
+    s.critic = s.critic.clone().try_load_file(load("critic.bpk")).map_err(|e| m("critic.bpk", e))?;
+    s.target = s.target.clone().try_load_file(load("target.bpk")).map_err(|e| m("target.bpk", e))?.no_grad();
+    s.temperature =
+        s.temperature.clone().try_load_file(load("temperature.bpk")).map_err(|e| m("temperature.bpk", e))?;
+    let opt = |name: &str| OptimizerRecord::load(load(name)).map_err(|e| m(name, e));
+    s.load_optimizer_records(opt("opt_actor.bin")?, opt("opt_critic.bin")?, opt("opt_alpha.bin")?);
+    s.updates = st.updates;
+    let dev = s.device.clone();
+    let norm = |n: &(f64, Vec<f32>, Vec<f32>), d: usize, what: &str| {
+        if n.1.len() != d || n.2.len() != d {
+            return Err(bad(
+                &state_path,
+                format!("{what} normalizer has {} values, {d} expected", n.1.len()),
+            ));
+        }
+        Ok(RunningNorm::from_host(n.0, n.1.clone(), n.2.clone(), &dev))
+    };
+    learner.obs_norm = norm(&st.obs_norm, dims.0, "observation")?;
+    learner.priv_norm = norm(&st.priv_norm, dims.1, "privileged")?;
+    Ok((learner, st))
+}
+
+/// A fresh state record for `save` (tensor parts are filled in by `save`).
+pub fn state(
+    task: &str,
+    dims: (usize, usize, usize),
+    config: &TrainConfig,
+    iterations_done: usize,
+    env_steps: usize,
+) -> CheckpointState {
+    let _ = json!({});
+    CheckpointState {
+        format: FORMAT.into(),
+        task: task.into(),
+        dims,
+        iterations_done,
+        env_steps,
+        updates: 0,
+        config: config.clone(),
+        obs_norm: (0.0, Vec::new(), Vec::new()),
+        priv_norm: (0.0, Vec::new(), Vec::new()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rl::sac::{Batch, SacConfig};
+    use burn::tensor::{Distribution, Tensor};
+
+    fn config() -> TrainConfig {
+        TrainConfig {
+            iterations: 0,
+            updates_per_step: 1,
+            min_fill: 1,
+            replay_capacity: 16,
+            normalize: true,
+            seed: 0,
+            sac: SacConfig {
+                actor_hidden: vec![16],
+                critic_hidden: vec![16],
+                gamma: 0.99,
+                tau: 0.05,
+                lr_actor: 1e-3,
+                lr_critic: 1e-3,
+                lr_alpha: 1e-3,
+                target_entropy_coef: 1.0,
+                init_log_alpha: -1.0,
+                reward_scale: 1.0,
+                batch: 8,
+            },
+        }
+    }
+
+    fn batch(dev: &Device) -> Batch {
+        let r = |d: usize| Tensor::<2>::random([8, d], Distribution::Uniform(-1.0, 1.0), dev);
+        Batch {
+            obs: r(3),
+            privileged: r(4),
+            action: r(1),
+            reward: r(1),
+            next_obs: r(3),
+            next_privileged: r(4),
+            terminated: Tensor::zeros([8, 1], dev),
+        }
+    }
+
+    fn clone_batch(b: &Batch) -> Batch {
+        Batch {
+            obs: b.obs.clone(),
+            privileged: b.privileged.clone(),
+            action: b.action.clone(),
+            reward: b.reward.clone(),
+            next_obs: b.next_obs.clone(),
+            next_privileged: b.next_privileged.clone(),
+            terminated: b.terminated.clone(),
+        }
+    }
+
+    fn values(t: Tensor<2>) -> Vec<f32> {
+        t.into_data().try_to_vec::<f32>().unwrap()
+    }
+
+    #[test]
+    fn a_resumed_learner_continues_exactly_where_the_saved_one_was() {
+        let dev = Device::flex();
+        let dims = (3, 4, 1);
+        let mut a = Learner::new(config().sac, dims, &dev, true);
+        let adev = a.sac.device.clone();
+        for _ in 0..5 {
+            let b = batch(&adev);
+            a.obs_norm.update(b.obs.clone());
+            a.priv_norm.update(b.privileged.clone());
+            a.sac.update(b);
+        }
+        let dir = std::env::temp_dir().join(format!("lift-ckpt-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        save(&dir, &a, &state("test", dims, &config(), 5, 40)).unwrap();
+        assert!(!dir.join("checkpoint.tmp").exists());
+        let (mut b, st) = load(&dir, dims, &dev).unwrap();
+        assert_eq!((st.iterations_done, st.env_steps, b.sac.updates), (5, 40, 5));
+        assert_eq!(b.obs_norm.to_host(), a.obs_norm.to_host());
+        assert_eq!(b.sac.alpha(), a.sac.alpha());
+        let x = Tensor::<2>::random([6, 3], Distribution::Uniform(-1.0, 1.0), &adev);
+        assert_eq!(values(a.sac.act(x.clone(), false)), values(b.sac.act(x.clone(), false)));
+        // One more update from the same batch and noise: the same result only if the optimizer
+        // moments and step counts were restored too (control: the same networks with fresh
+        // optimizers end up elsewhere).
+        let (mut c, _) = load(&dir, dims, &dev).unwrap();
+        let fresh = Learner::new(config().sac, dims, &dev, true);
+        let (r0, r1, r2) = fresh.sac.optimizer_records();
+        c.sac.load_optimizer_records(r0, r1, r2);
+        let next = batch(&adev);
+        adev.seed(9);
+        let la = a.sac.update(clone_batch(&next));
+        adev.seed(9);
+        c.sac.update(clone_batch(&next));
+        adev.seed(9);
+        let lb = b.sac.update(next);
+        assert_eq!(la.critic, lb.critic);
+        let (xa, xb) = (values(a.sac.act(x.clone(), false)), values(b.sac.act(x.clone(), false)));
+        for (p, q) in xa.iter().zip(&xb) {
+            assert!((p - q).abs() < 1e-6, "{xa:?} vs {xb:?}");
+        }
+        let xc = values(c.sac.act(x, false));
+        let gap = xa.iter().zip(&xc).map(|(p, q)| (p - q).abs()).fold(0.0f32, f32::max);
+        assert!(gap > 1e-5, "fresh optimizers gave the same step ({gap}): the test cannot tell");
+        // Mismatched and corrupt checkpoints are errors that name the file.
+        let e = load(&dir, (3, 5, 1), &dev).err().unwrap().to_string();
+        assert!(e.contains("state.json") && e.contains("(3, 4, 1)"), "{e}");
+        std::fs::write(dir.join("checkpoint/critic.bpk"), b"not a burnpack").unwrap();
+        let e = load(&dir, dims, &dev).err().unwrap().to_string();
+        assert!(e.contains("critic.bpk"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
