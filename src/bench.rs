@@ -74,6 +74,21 @@ pub fn integrate_quat(ctx: &GpuContext, n: usize, steps: u32, reps: usize) -> Re
 /// Simulator throughput: `num_envs` envs of `robot` standing at its first keyframe with PD
 /// targets there, stepped `steps` control steps (after a warm-up), one submit per
 /// `steps_per_submit` control steps. Items are env-steps (control steps × envs).
+/// Seconds for `steps` control steps submitted by `submit(k)` in chunks of 10, from an idle
+/// device until the device is idle again.
+fn time_steps(ctx: &GpuContext, steps: usize, submit: &dyn Fn(usize)) -> Result<f64, crate::gpu::GpuError> {
+    ctx.wait_idle()?;
+    let t = Instant::now();
+    let mut done = 0;
+    while done < steps {
+        let k = 10.min(steps - done);
+        submit(k);
+        done += k;
+    }
+    ctx.wait_idle()?;
+    Ok(t.elapsed().as_secs_f64())
+}
+
 pub fn sim(
     ctx: &GpuContext,
     robot: &crate::robot::RobotModel,
@@ -86,17 +101,7 @@ pub fn sim(
     let q = robot.keyframes.first().map(|k| k.q.clone()).unwrap_or_else(|| robot.zero_q());
     sim.reset_all_to(ctx, &q)?;
     sim.step(ctx, 2);
-    ctx.wait_idle()?;
-    let t = Instant::now();
-    let chunk = 10;
-    let mut done = 0;
-    while done < steps {
-        let k = chunk.min(steps - done);
-        sim.step(ctx, k);
-        done += k;
-    }
-    ctx.wait_idle()?;
-    let seconds = t.elapsed().as_secs_f64();
+    let seconds = time_steps(ctx, steps, &|k| sim.step(ctx, k))?;
     Ok(BenchReport::env_steps(ctx, format!("sim/{}", robot.name), num_envs, steps, config.substeps, seconds))
 }
 
@@ -140,28 +145,14 @@ pub fn env(
     use crate::envs::VecEnv;
     let mut env = VecEnv::new(ctx, config.clone(), num_envs)?;
     env.reset(ctx, 1)?;
-    let actions: Vec<f32> = (0..env.actions.len() as u32)
-        .map(|i| 2.0 * crate::envs::rng::uniform4([i, 0, 5, 0])[0] - 1.0)
-        .collect();
+    let actions = crate::envs::rng::uniform_actions(env.actions.len(), 0, 5, 0);
     env.write_actions(ctx, &actions)?;
-    let time = |f: &dyn Fn(usize)| -> Result<f64, crate::gpu::GpuError> {
-        ctx.wait_idle()?;
-        let t = Instant::now();
-        let mut done = 0;
-        while done < steps {
-            let k = 10.min(steps - done);
-            f(k);
-            done += k;
-        }
-        ctx.wait_idle()?;
-        Ok(t.elapsed().as_secs_f64())
-    };
     env.step(ctx, 2);
     env.sim.step(ctx, 2);
     let (mut best_env, mut best_sim) = (f64::INFINITY, f64::INFINITY);
     for _ in 0..reps.max(1) {
-        best_env = best_env.min(time(&|k| env.step(ctx, k))?);
-        best_sim = best_sim.min(time(&|k| env.sim.step(ctx, k))?);
+        best_env = best_env.min(time_steps(ctx, steps, &|k| env.step(ctx, k))?);
+        best_sim = best_sim.min(time_steps(ctx, steps, &|k| env.sim.step(ctx, k))?);
     }
     let substeps = env.sim.config.substeps;
     let report =

@@ -6,6 +6,7 @@
 pub mod bench;
 pub mod envs;
 pub mod gpu;
+pub mod io;
 pub mod rl;
 pub mod robot;
 pub mod sim;

@@ -73,9 +73,7 @@ pub fn run(adapter: &str, cmd: EnvCommand) -> Result<()> {
             let mut reward_sum = 0.0f64;
             for t in 0..steps {
                 let actions: Vec<f32> = if random {
-                    (0..env.actions.len() as u32)
-                        .map(|i| 2.0 * lift::envs::rng::uniform4([i, t as u32, seed, 0xac7])[0] - 1.0)
-                        .collect()
+                    lift::envs::rng::uniform_actions(env.actions.len(), t as u32, seed, 0xac7)
                 } else {
                     vec![0.0; env.actions.len()]
                 };

@@ -103,19 +103,7 @@ pub enum BenchCommand {
 /// Write `body` to `path` atomically (temporary file + rename): an interrupted run never
 /// leaves a truncated file in place of a previous one.
 pub fn write_atomic(path: &std::path::Path, body: &[u8]) -> Result<()> {
-    use std::io::Write;
-    let mut tmp_name = path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
-    tmp_name.push(".tmp");
-    let tmp = path.with_file_name(tmp_name);
-    {
-        let mut f =
-            std::fs::File::create(&tmp).with_context(|| format!("--out {}: cannot create", tmp.display()))?;
-        f.write_all(body)?;
-        f.sync_all()?;
-    }
-    std::fs::rename(&tmp, path)
-        .with_context(|| format!("--out {}: cannot rename into place", path.display()))?;
-    Ok(())
+    lift::io::write_atomic(path, body).with_context(|| format!("--out {}: cannot write", path.display()))
 }
 
 /// Parse the `--adapter` value and create the device.

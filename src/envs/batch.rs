@@ -2,7 +2,7 @@
 //! tasks) and `PendulumEnv` (the learning check). Rows cross to the host here; a learner on the
 //! simulator's wgpu device can bind the same buffers instead.
 
-use crate::gpu::GpuContext;
+use crate::gpu::{GpuBuffer, GpuContext};
 
 use super::EnvError;
 use super::pendulum::PendulumEnv;
@@ -49,15 +49,29 @@ fn columns(rows: &[f32], row: usize, a: usize, b: usize) -> Vec<f32> {
     rows.chunks(row).flat_map(|r| r[a..b].iter().copied()).collect()
 }
 
-fn assemble(cur: &[f32], fin: &[f32], rdone: &[f32], row: usize, o: usize, p: usize) -> StepRows {
+/// Read back one step: `rdone` and the rows to act on always, the final rows only when some
+/// episode ended (they are stale elsewhere), assembled per env.
+fn read_step(
+    ctx: &GpuContext,
+    cur: &GpuBuffer<f32>,
+    fin: &GpuBuffer<f32>,
+    rdone: &GpuBuffer<f32>,
+    row: usize,
+    o: usize,
+    p: usize,
+) -> Result<StepRows, EnvError> {
+    let (cur, rdone) = (cur.read(ctx)?, rdone.read(ctx)?);
     let n = rdone.len() / 3;
-    let mut next = cur.to_vec();
-    for e in 0..n {
-        if rdone[3 * e + 1] != 0.0 || rdone[3 * e + 2] != 0.0 {
+    let done = |e: usize| rdone[3 * e + 1] != 0.0 || rdone[3 * e + 2] != 0.0;
+    let mut next = cur.clone();
+    if (0..n).any(done) {
+        let fin = fin.read(ctx)?;
+        for e in (0..n).filter(|&e| done(e)) {
             next[e * row..(e + 1) * row].copy_from_slice(&fin[e * row..(e + 1) * row]);
         }
     }
-    StepRows {
+    let cur = &cur;
+    Ok(StepRows {
         obs: columns(cur, row, 0, o),
         privileged: columns(cur, row, o, o + p),
         next_obs: columns(&next, row, 0, o),
@@ -67,7 +81,7 @@ fn assemble(cur: &[f32], fin: &[f32], rdone: &[f32], row: usize, o: usize, p: us
         reward: (0..n).map(|e| rdone[3 * e]).collect(),
         terminated: (0..n).map(|e| rdone[3 * e + 1]).collect(),
         truncated: (0..n).map(|e| rdone[3 * e + 2]).collect(),
-    }
+    })
 }
 
 impl BatchEnv for VecEnv {
@@ -103,8 +117,7 @@ impl BatchEnv for VecEnv {
     fn step_rows(&mut self, ctx: &GpuContext, actions: &[f32]) -> Result<StepRows, EnvError> {
         self.write_actions(ctx, actions)?;
         self.step(ctx, 1);
-        let (cur, fin, rdone) = (self.cur.read(ctx)?, self.final_obs.read(ctx)?, self.rdone.read(ctx)?);
-        Ok(assemble(&cur, &fin, &rdone, self.row, self.obs_dim, self.priv_dim))
+        read_step(ctx, &self.cur, &self.final_obs, &self.rdone, self.row, self.obs_dim, self.priv_dim)
     }
 }
 
@@ -128,9 +141,8 @@ impl BatchEnv for PendulumEnv {
 
     fn step_rows(&mut self, ctx: &GpuContext, actions: &[f32]) -> Result<StepRows, EnvError> {
         self.step(ctx, actions)?;
-        let (cur, fin, rdone) = (self.cur.read(ctx)?, self.final_obs.read(ctx)?, self.rdone.read(ctx)?);
         // The pendulum's rows are its observation only; the critic sees the same.
-        let mut r = assemble(&cur, &fin, &rdone, Self::OBS, Self::OBS, 0);
+        let mut r = read_step(ctx, &self.cur, &self.final_obs, &self.rdone, Self::OBS, Self::OBS, 0)?;
         r.privileged = r.obs.clone();
         r.next_privileged = r.next_obs.clone();
         Ok(r)

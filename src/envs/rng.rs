@@ -24,6 +24,12 @@ pub fn uniform4(key: [u32; 4]) -> [f32; 4] {
     hash4(key).map(|x| (x >> 8) as f32 * (1.0 / 16_777_216.0))
 }
 
+/// `n` uniform values in [−1, 1) keyed by (index, step, seed, stream): the random actions of
+/// benches, rollouts and the replay warm-up.
+pub fn uniform_actions(n: usize, step: u32, seed: u32, stream: u32) -> Vec<f32> {
+    (0..n as u32).map(|i| 2.0 * uniform4([i, step, seed, stream])[0] - 1.0).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -9,7 +9,6 @@ use std::path::{Path, PathBuf};
 use burn::module::Module;
 use burn::optim::OptimizerRecord;
 use burn::tensor::Device;
-use serde_json::json;
 
 use super::normalizer::RunningNorm;
 use super::train::{Learner, TrainConfig};
@@ -144,7 +143,6 @@ pub fn state(
     iterations_done: usize,
     env_steps: usize,
 ) -> CheckpointState {
-    let _ = json!({});
     CheckpointState {
         format: FORMAT.into(),
         task: task.into(),

@@ -183,9 +183,7 @@ pub fn train<E: BatchEnv>(
     let mut losses = Losses::default();
     for it in start..config.iterations {
         let actions: Vec<f32> = if replay.len < config.min_fill && learner.sac.updates == 0 {
-            (0..(n * a) as u32)
-                .map(|i| 2.0 * crate::envs::rng::uniform4([i, it as u32, config.seed, 0x5ac])[0] - 1.0)
-                .collect()
+            crate::envs::rng::uniform_actions(n * a, it as u32, config.seed, 0x5ac)
         } else {
             learner.act(obs.clone(), o, true)
         };

@@ -5,8 +5,9 @@
 //! Every file is written to a temporary name and renamed into place, on a writer thread, so
 //! the training loop only hands over filled chunks.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
+
+use crate::io::write_atomic;
 use std::sync::mpsc;
 
 use serde_json::json;
@@ -29,19 +30,6 @@ pub fn npy_bytes(rows: usize, cols: usize, data: &[f32]) -> Vec<u8> {
         out.extend_from_slice(&x.to_le_bytes());
     }
     out
-}
-
-/// Write `bytes` to `path` through a temporary file and a rename.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
-    name.push(".tmp");
-    let tmp = path.with_file_name(name);
-    {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-    }
-    std::fs::rename(&tmp, path)
 }
 
 struct Chunk {

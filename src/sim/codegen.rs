@@ -710,8 +710,7 @@ pub fn step_env_wgsl(t: &Topology) -> String {
 /// from `state` and writes, for each frame k (a point fixed to body `frame_bodies[k]` at offset
 /// `frames[k].offset.xyz` in body coordinates), its world position `kin_pos[k]`, the body's
 /// world rotation `kin_rot[k]` (world_from_body), the point's world linear velocity
-/// `kin_vel[k]` and the body's world angular velocity `kin_avel[k]`; and the actuated joints'
-/// angles and velocities `kin_jq[k]`, `kin_jqd[k]` (action order). The includer provides
+/// `kin_vel[k]` and the body's world angular velocity `kin_avel[k]`. The includer provides
 /// `num_envs()`, the `state`, `bodies` and `frames` bindings.
 ///
 /// Frames with `touch_group[k] = Some(g)` are contact spheres (radius `frames[k].offset.w`):
@@ -731,9 +730,6 @@ pub fn kinematics_wgsl(t: &Topology, frame_bodies: &[usize], touch_group: &[Opti
     {
         g.line(format!("var<private> kin_{name}: array<{ty}, NFRAME>;"));
     }
-    g.line(format!("const NJOINT: u32 = {}u;", t.actuated.len().max(1)));
-    g.line("var<private> kin_jq: array<f32, NJOINT>;");
-    g.line("var<private> kin_jqd: array<f32, NJOINT>;");
     let ng = touch_group.iter().flatten().max().map_or(1, |m| m + 1);
     g.line(format!("const NTOUCH: u32 = {ng}u;"));
     g.line("var<private> kin_touch: array<f32, NTOUCH>;");
@@ -762,10 +758,6 @@ pub fn kinematics_wgsl(t: &Topology, frame_bodies: &[usize], touch_group: &[Opti
                 "kin_touch[{grp}] = max(kin_touch[{grp}], select(0.0, 1.0, ground_distance(kin_pos[{k}], frames[{k}].offset.w) < 0.0));"
             ));
         }
-    }
-    for (k, &(b, _)) in t.actuated.iter().enumerate() {
-        g.line(format!("kin_jq[{k}] = q{};", t.q_index[b]));
-        g.line(format!("kin_jqd[{k}] = v{};", t.v_index[b]));
     }
     g.close();
     g.out

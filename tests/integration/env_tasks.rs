@@ -544,9 +544,7 @@ fn rollout(ctx: &GpuContext, seed: u32, steps: usize) -> Vec<Vec<f32>> {
     env.reset(ctx, seed).unwrap();
     let mut out = Vec::new();
     for t in 0..steps {
-        let a: Vec<f32> = (0..env.actions.len() as u32)
-            .map(|i| 2.0 * lift::envs::rng::uniform4([i, t as u32, 77, 0])[0] - 1.0)
-            .collect();
+        let a: Vec<f32> = lift::envs::rng::uniform_actions(env.actions.len(), t as u32, 77, 0);
         env.write_actions(ctx, &a).unwrap();
         env.step(ctx, 1);
         out.push(env.cur.read(ctx).unwrap());
