@@ -21,9 +21,9 @@ pub fn mirrored_structs() -> Vec<StructLayout> {
         sim::BodyParams::layout(),
         sim::DofParams::layout(),
         sim::ContactParams::layout(),
-        envs::t1_lowdim::TaskParams::layout(),
-        envs::t1_lowdim::FrameParams::layout(),
-        envs::t1_lowdim::JointParams::layout(),
+        envs::joystick::TaskParams::layout(),
+        envs::joystick::FrameParams::layout(),
+        envs::joystick::JointParams::layout(),
         envs::pendulum::PendulumParams::layout(),
     ]
 }
@@ -31,7 +31,7 @@ pub fn mirrored_structs() -> Vec<StructLayout> {
 /// Every kernel's shader, entry point and host-side workgroup size, for the naga layout test.
 pub fn kernels() -> Vec<KernelInfo> {
     let mut k = vec![sim::kernels::IntegrateQuat::info(), sim::kernels::StepPhysics::info()];
-    k.extend(envs::t1_lowdim::T1LowDimKernels::infos());
+    k.extend(envs::joystick::JoystickKernels::infos());
     k.push(envs::pendulum::PendulumEnv::info());
     k
 }

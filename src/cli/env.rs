@@ -4,7 +4,7 @@ use anyhow::{Context, Result, bail};
 use clap::Subcommand;
 use serde_json::json;
 
-use lift::envs::{REWARD_TERMS, TASKS, TaskConfig, VecEnv};
+use lift::envs::{TASKS, TaskConfig, VecEnv};
 
 use super::{context, write_atomic};
 
@@ -97,8 +97,13 @@ pub fn run(adapter: &str, cmd: EnvCommand) -> Result<()> {
                 let rows = env.read(&ctx)?;
                 for &e in &record {
                     let r = &rows[e];
-                    let terms: serde_json::Map<String, serde_json::Value> =
-                        REWARD_TERMS.iter().zip(&r.terms).map(|(k, v)| (k.to_string(), json!(v))).collect();
+                    let terms: serde_json::Map<String, serde_json::Value> = env
+                        .config
+                        .terms()
+                        .iter()
+                        .zip(&r.terms)
+                        .map(|(k, v)| (k.to_string(), json!(v)))
+                        .collect();
                     let line = json!({
                         "step": t, "env": e, "reward": r.reward, "terminated": r.terminated,
                         "truncated": r.truncated, "terms": terms, "next_obs": r.next_obs,

@@ -2,15 +2,18 @@
 //! flat and rough), batched as `VecEnv` over the simulator. docs/tasks.md.
 
 pub mod batch;
+pub mod joystick;
 pub mod pendulum;
 pub mod reference;
 pub mod rng;
-pub mod t1_lowdim;
 pub mod task;
 mod vec_env;
 
 pub use batch::{BatchEnv, StepRows};
-pub use task::{CommandMode, REWARD_TERMS, TASKS, TaskConfig, Termination, TerrainKind, Variant};
+pub use task::{
+    CommandMode, GeomShape, PLAYGROUND_TERMS, PlaygroundConfig, REWARD_TERMS, SensorGeom, TASKS, TaskConfig,
+    Termination, TerrainKind, Variant,
+};
 pub use vec_env::{EnvStep, VecEnv, rough_terrain};
 
 /// Errors of task setup and use; each names the task, field, file or flag at fault.

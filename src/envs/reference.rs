@@ -1,6 +1,6 @@
-//! CPU f64 oracle of the T1 low-dim task kernel (`shaders/envs/t1_lowdim.wgsl`): the
-//! observation rows, reward terms, reward and termination of one env in a given state, written
-//! from the task definitions (TASKS_REFERENCE.md §1-2) on `robot::dynamics`. Noise-free: tests
+//! CPU f64 oracle of the joystick task kernel (`shaders/envs/joystick.wgsl`): the observation
+//! rows, reward terms, reward and termination of one env in a given state, written from the task
+//! definitions (TASKS_REFERENCE.md §1-3) on `robot::dynamics`. Noise-free: tests
 //! run the kernel with observation noise off and check the noise bounds separately.
 
 use std::f64::consts::PI;
@@ -11,7 +11,7 @@ use crate::robot::RobotModel;
 use crate::robot::dynamics::forward_kinematics;
 use crate::sim::Terrain;
 
-use super::task::{TaskConfig, Termination, Variant};
+use super::task::{GeomShape, TaskConfig, Termination, Variant};
 
 /// One env as the task kernel sees it before `post_step`.
 #[derive(Clone, Debug)]
@@ -32,6 +32,12 @@ pub struct TaskInput {
     pub action: Vec<f64>,
     /// Episode steps done before this one.
     pub step: u32,
+    /// Playground tasks: the feet's contact flags of the previous step and their swing peaks.
+    pub last_contact: [f64; 2],
+    pub swing_peak: [f64; 2],
+    /// Playground tasks: each contact point's force (world, N), model contact order (the
+    /// simulator's output of the last substep); empty: zero.
+    pub contact_force: Vec<[f64; 3]>,
 }
 
 #[derive(Clone, Debug)]
@@ -93,10 +99,10 @@ pub fn evaluate(
     dt: f64,
     s: &TaskInput,
 ) -> TaskOutput {
-    let default_q: Vec<f64> = {
-        let home = model.keyframe("home").expect("home keyframe");
-        model.actuated_q_indices().iter().map(|&i| home.q[i]).collect()
-    };
+    if config.variant.is_playground() {
+        return evaluate_playground(config, model, terrain, dt, s);
+    }
+    let default_q = default_pose(config, model);
     let kin = forward_kinematics(model, &s.q, Some(&s.v));
     let site = |name: &str| model.frame(name).expect("site");
     let (imu, lf, rf) = (site("imu"), site("left_foot"), site("right_foot"));
@@ -158,7 +164,7 @@ pub fn evaluate(
             t[4] = (window(g, 0.25, free_l) + window(g, 0.75, free_r)) * moving;
             t[5] = (h - config.base_height_target).powi(2);
         }
-        Variant::SimFinetune => {
+        _ => {
             let gate = if s.frequency > 1e-8 { 1.0 } else { 0.0 };
             t[4] = (window(p_gait, 0.25, free_l) + window(p_gait, 0.75, free_r)) * gate;
             t[5] = (-0.1 * (h - config.base_height_target).abs()).exp();
@@ -198,23 +204,7 @@ pub fn evaluate(
     let reward = (total * dt).clamp(0.0, 1e4);
 
     // Termination.
-    let mut terminated = s.failed || up.z < 0.0;
-    if config.termination == Termination::Strict {
-        let b = config.strict_bounds;
-        let vw = r * vb;
-        let ww = r * gyro;
-        let mut healthy = h > b[0] && h < b[1];
-        healthy &= (0..3).all(|i| vw[i].abs() < b[2] && ww[i].abs() < b[2]);
-        let [w, x, y, z] = quat;
-        let roll_b = (2.0 * (w * x + y * z)).atan2(1.0 - 2.0 * (x * x + y * y));
-        let pitch_b = (2.0 * (w * y - z * x)).clamp(-1.0, 1.0).asin();
-        healthy &= roll_b.abs() < b[3] && pitch_b.abs() < b[3];
-        for k in 0..nu {
-            let (qk, qd, _, (lo, hi)) = joint(k);
-            healthy &= qk > 1.5 * lo && qk < 1.5 * hi && qd.abs() < 4.0 * model.actuators[k].velocity_limit;
-        }
-        terminated |= !healthy;
-    }
+    let terminated = s.failed || up.z < 0.0 || !strict_healthy(config, model, s, &r, vb, gyro);
     let truncated = !terminated && s.step + 1 >= config.episode_length;
 
     // Observations.
@@ -246,7 +236,7 @@ pub fn evaluate(
             p.extend(air);
             (o, p, Vec::new())
         }
-        Variant::SimFinetune => {
+        _ => {
             let gate = if s.frequency > 1e-8 { moving } else { 0.0 };
             let mut o = Vec::with_capacity(47);
             o.extend(gb.to_array());
@@ -270,4 +260,288 @@ pub fn evaluate(
         }
     };
     TaskOutput { obs, privileged, wm_state, terms: t, reward, terminated, truncated }
+}
+
+fn default_pose(config: &TaskConfig, model: &RobotModel) -> Vec<f64> {
+    let key = model.keyframe(&config.keyframe).expect("the task's keyframe");
+    model.actuated_q_indices().iter().map(|&i| key.q[i]).collect()
+}
+
+/// The strict termination bounds (true when they are off or all hold).
+fn strict_healthy(
+    config: &TaskConfig,
+    model: &RobotModel,
+    s: &TaskInput,
+    r: &DMat3,
+    vb: DVec3,
+    gyro: DVec3,
+) -> bool {
+    if config.termination != Termination::Strict {
+        return true;
+    }
+    let b = config.strict_bounds;
+    let h = s.q[2];
+    let vw = *r * vb;
+    let ww = *r * gyro;
+    let mut healthy = h > b[0] && h < b[1];
+    healthy &= (0..3).all(|i| vw[i].abs() < b[2] && ww[i].abs() < b[2]);
+    let (w, x, y, z) = (s.q[3], s.q[4], s.q[5], s.q[6]);
+    let roll_b = (2.0 * (w * x + y * z)).atan2(1.0 - 2.0 * (x * x + y * y));
+    let pitch_b = (2.0 * (w * y - z * x)).clamp(-1.0, 1.0).asin();
+    healthy &= roll_b.abs() < b[3] && pitch_b.abs() < b[3];
+    for k in 0..model.nu() {
+        let body = &model.bodies[model.actuated[k]];
+        let (lo, hi) = body.limit.unwrap_or((-1e3, 1e3));
+        let (qk, qd) = (s.q[body.q_index], s.v[body.v_index]);
+        healthy &= qk > 1.5 * lo && qk < 1.5 * hi && qd.abs() < 4.0 * model.actuators[k].velocity_limit;
+    }
+    healthy
+}
+
+/// Shortest distance between the segments a0-a1 and b0-b1.
+pub fn segment_distance(a0: DVec3, a1: DVec3, b0: DVec3, b1: DVec3) -> f64 {
+    // Minimise |a0 + s da - b0 - t db| over the unit square: the minimum is interior (the
+    // unconstrained solution) or on an edge, where the other parameter has a clamped closed form.
+    let (da, db) = (a1 - a0, b1 - b0);
+    let dist = |s: f64, t: f64| (a0 + da * s - b0 - db * t).length();
+    let on_a = |p: DVec3| {
+        let l = da.length_squared();
+        if l < 1e-24 { 0.0 } else { ((p - a0).dot(da) / l).clamp(0.0, 1.0) }
+    };
+    let on_b = |p: DVec3| {
+        let l = db.length_squared();
+        if l < 1e-24 { 0.0 } else { ((p - b0).dot(db) / l).clamp(0.0, 1.0) }
+    };
+    let mut best = f64::INFINITY;
+    let (aa, bb, ab) = (da.dot(da), db.dot(db), da.dot(db));
+    let den = aa * bb - ab * ab;
+    if den > 1e-18 * (aa * bb).max(1e-30) {
+        let r = a0 - b0;
+        let s = (ab * db.dot(r) - bb * da.dot(r)) / den;
+        let t = (aa * db.dot(r) - ab * da.dot(r)) / den;
+        if (0.0..=1.0).contains(&s) && (0.0..=1.0).contains(&t) {
+            best = dist(s, t);
+        }
+    }
+    for t in [0.0, 1.0] {
+        let s = on_a(b0 + db * t);
+        best = best.min(dist(s, t));
+    }
+    for s in [0.0, 1.0] {
+        let t = on_b(a0 + da * s);
+        best = best.min(dist(s, t));
+    }
+    best
+}
+
+/// Swing-foot height target of Playground's gait at phase φ (cubic Bezier, peak `h`).
+pub fn foot_height_target(phi: f64, h: f64) -> f64 {
+    let bezier = |t: f64| t.powi(3) + 3.0 * t * t * (1.0 - t);
+    let x = (phi + PI) / (2.0 * PI);
+    if x <= 0.5 { h * bezier(2.0 * x) } else { h * (1.0 - bezier(2.0 * x - 1.0)) }
+}
+
+/// Playground T1Joystick / G1Joystick (TASKS_REFERENCE.md §3), `PLAYGROUND_TERMS` order.
+fn evaluate_playground(
+    config: &TaskConfig,
+    model: &RobotModel,
+    terrain: &Terrain,
+    dt: f64,
+    s: &TaskInput,
+) -> TaskOutput {
+    let pg = config.playground().expect("playground settings");
+    let g1 = config.variant == Variant::G1Joystick;
+    let default_q = default_pose(config, model);
+    let kin = forward_kinematics(model, &s.q, Some(&s.v));
+    let site = |name: &str| model.frame(name).expect("site");
+    let (imu, torso, lf, rf) =
+        (site(&pg.imu_site), site(&pg.torso_site), site("left_foot"), site("right_foot"));
+    let r = kin.world_from_body[imu.body].rot;
+    let rt = r.transpose();
+    let off = imu.pose.trans;
+    let w_body = kin.body_velocity[imu.body].ang;
+    let gb = rt * DVec3::new(0.0, 0.0, -1.0);
+    let gyro = w_body;
+    let v_world = kin.point_velocity(imu.body, off);
+    let vb = rt * v_world;
+    let w_world = r * w_body;
+    let a0 = DVec3::new(s.qacc[0], s.qacc[1], s.qacc[2]);
+    let alpha = DVec3::new(s.qacc[3], s.qacc[4], s.qacc[5]);
+    let acc =
+        rt * (a0 + r * (alpha.cross(off) + w_body.cross(w_body.cross(off))) - DVec3::new(0.0, 0.0, -9.81));
+    let rot_t = kin.world_from_body[torso.body].rot;
+    let torso_v = kin.point_velocity(torso.body, torso.pose.trans);
+    let torso_w = rot_t * kin.body_velocity[torso.body].ang;
+    let h = s.q[2];
+    let mut contact = [0.0f64; 2];
+    let mut force = [DVec3::ZERO; 2];
+    for (i, c) in model.contacts.iter().enumerate() {
+        let side = if c.body == lf.body { 0 } else { 1 };
+        let p = kin.point_position(c.body, DVec3::from_array(c.pos));
+        let (th, n) = terrain.height_normal(p.x, p.y);
+        if (p.z - th) * n.z - c.radius < 0.0 {
+            contact[side] = 1.0;
+        }
+        if let Some(f) = s.contact_force.get(i) {
+            force[side] += DVec3::from_array(*f);
+        }
+    }
+    let foot = |f: &crate::robot::Frame| {
+        (
+            kin.point_position(f.body, f.pose.trans),
+            kin.world_from_body[f.body].rot,
+            kin.point_velocity(f.body, f.pose.trans),
+        )
+    };
+    let (pl, rl, vl) = foot(lf);
+    let (pr, rr, vr) = foot(rf);
+    // Sensor geoms in world coordinates.
+    let overlap = |a: &str, b: &str| {
+        let world = |name: &str| {
+            let g = pg.geoms.iter().find(|g| g.name == name).expect("geom");
+            let link = model.frame(&g.link).expect("geom link");
+            let at =
+                |p: [f64; 3]| kin.point_position(link.body, link.pose.transform_point(DVec3::from_array(p)));
+            (g.shape.clone(), at, kin.world_from_body[link.body].rot * link.pose.rot)
+        };
+        let (sa, at_a, ra) = world(a);
+        let (sb, at_b, rb) = world(b);
+        match (sa, sb) {
+            (GeomShape::Box { half: ha, pos: pa }, GeomShape::Box { half: hb, pos: pb }) => {
+                boxes_overlap(at_a(pa), &ra, DVec3::from_array(ha), at_b(pb), &rb, DVec3::from_array(hb))
+            }
+            (
+                GeomShape::Capsule { from: fa, to: ta, radius: ra },
+                GeomShape::Capsule { from: fb, to: tb, radius: rb },
+            ) => segment_distance(at_a(fa), at_a(ta), at_b(fb), at_b(tb)) < ra + rb,
+            _ => panic!("unsupported sensor pair"),
+        }
+    };
+    let nu = model.nu();
+    let joint = |k: usize| {
+        let b = &model.bodies[model.actuated[k]];
+        (s.q[b.q_index], s.v[b.v_index], s.qacc[b.v_index], b.limit.unwrap_or((-1e3, 1e3)))
+    };
+    let c = s.command;
+    let cn = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
+    let air0 = s.air_time;
+    let air = [air0[0] + dt, air0[1] + dt];
+    let first: Vec<f64> = (0..2)
+        .map(|i| if air0[i] > 0.0 && (contact[i] > 0.0 || s.last_contact[i] > 0.0) { 1.0 } else { 0.0 })
+        .collect();
+    let peak = [s.swing_peak[0].max(pl.z), s.swing_peak[1].max(pr.z)];
+    let up = rot_t.col(2);
+    let terminated = s.failed
+        || up.z < 0.0
+        || pg.termination_pairs.iter().any(|[a, b]| overlap(a, b))
+        || !strict_healthy(config, model, s, &r, vb, gyro);
+    let truncated = !terminated && s.step + 1 >= config.episode_length;
+
+    let sigma = config.tracking_sigma;
+    let mut t = vec![0.0; 26];
+    t[0] = (-((c[0] - vb.x).powi(2) + (c[1] - vb.y).powi(2)) / sigma).exp();
+    t[1] = (-(c[2] - gyro.z).powi(2) / sigma).exp();
+    if g1 {
+        t[2] = v_world.z.powi(2) + torso_v.z.powi(2);
+        t[3] = torso_w.x.powi(2) + torso_w.y.powi(2);
+    } else {
+        t[2] = vb.z.powi(2);
+        t[3] = gyro.x.powi(2) + gyro.y.powi(2);
+    }
+    t[4] = match pg.orientation_target {
+        Some(target) => (up - DVec3::from_array(target)).length_squared(),
+        None => up.x * up.x + up.y * up.y,
+    };
+    t[5] = (h - config.base_height_target).powi(2);
+    let weights = if pg.pose_weights.is_empty() { vec![1.0; nu] } else { pg.pose_weights.clone() };
+    let named =
+        |names: &[String], k: usize| names.iter().any(|n| *n == model.bodies[model.actuated[k]].joint_name);
+    for k in 0..nu {
+        let (qk, qd, qdd, (lo, hi)) = joint(k);
+        let tau = s.tau[k];
+        let dq = qk - default_q[k];
+        t[6] += tau.abs();
+        t[7] += (s.action[k] - s.last_action[k]).powi(2);
+        t[8] += (qd * tau).abs();
+        t[9] += qdd * qdd;
+        t[10] += qd * qd;
+        t[18] += dq.abs();
+        let (roll, yaw) = (named(&pg.hip_roll_joints, k), named(&pg.hip_yaw_joints, k));
+        if roll || yaw {
+            t[21] += dq.abs()
+                * if g1 {
+                    if roll && c[1] > pg.hip_deviation_threshold { 0.0 } else { 1.0 }
+                } else if c[1].abs() > pg.hip_deviation_threshold {
+                    1.0
+                } else {
+                    0.0
+                };
+        }
+        if named(&pg.knee_joints, k) {
+            t[22] += dq.abs();
+        }
+        let (mid, half) = (0.5 * (lo + hi), 0.5 * pg.soft_limit_factor * (hi - lo));
+        t[23] += (mid - half - qk).max(0.0) + (qk - mid - half).max(0.0);
+        t[24] += weights[k] * dq * dq;
+    }
+    if cn >= pg.stand_still_threshold {
+        t[18] = 0.0;
+    }
+    t[11] = v_world.truncate().length() * (contact[0] + contact[1]);
+    let hmax = pg.max_foot_height;
+    t[12] = (pl.z - hmax).abs() * vl.truncate().length().sqrt()
+        + (pr.z - hmax).abs() * vr.truncate().length().sqrt();
+    t[13] = (0..2).map(|i| (peak[i] / hmax - 1.0).powi(2) * first[i]).sum();
+    let [lo_air, hi_air] = pg.air_time_range;
+    t[14] = (0..2).map(|i| ((air[i] - lo_air) * first[i]).min(hi_air - lo_air)).sum();
+    if !g1 && cn <= 0.1 {
+        t[14] = 0.0;
+    }
+    let ez = (pl.z - foot_height_target(s.phase[0], hmax)).powi(2)
+        + (pr.z - foot_height_target(s.phase[1], hmax)).powi(2);
+    t[15] = (-ez / 0.01).exp();
+    if g1 && !(v_world.truncate().length() > 0.1 || w_world.z.abs() > 0.1 || cn > 0.01) {
+        t[15] = 0.0;
+    }
+    t[16] = 1.0;
+    t[17] = if terminated { 1.0 } else { 0.0 };
+    t[19] = if pg.collision_pairs.iter().any(|[a, b]| overlap(a, b)) { 1.0 } else { 0.0 };
+    t[20] = (force[0].dot(rl.col(2)).abs() - pg.max_contact_force).max(0.0)
+        + (force[1].dot(rr.col(2)).abs() - pg.max_contact_force).max(0.0);
+    let yb = yaw(&r);
+    let d = (yb.cos() * (pl.y - pr.y) - yb.sin() * (pl.x - pr.x)).abs();
+    t[25] = (config.foot_distance_min - d).clamp(0.0, 0.1);
+    let scales = config.scale_vector().expect("valid scales");
+    let total: f64 = t.iter().zip(&scales).map(|(x, w)| x * *w as f64).sum::<f64>() * dt;
+    let reward = match pg.reward_clip {
+        Some(hi) => total.clamp(0.0, hi),
+        None => total,
+    };
+
+    let dq: Vec<f64> = (0..nu).map(|k| joint(k).0 - default_q[k]).collect();
+    let qd: Vec<f64> = (0..nu).map(|k| joint(k).1).collect();
+    let mut o = Vec::new();
+    o.extend(vb.to_array());
+    o.extend(gyro.to_array());
+    o.extend(gb.to_array());
+    o.extend(c);
+    o.extend(&dq);
+    o.extend(&qd);
+    o.extend(&s.last_action);
+    o.extend([s.phase[0].cos(), s.phase[1].cos(), s.phase[0].sin(), s.phase[1].sin()]);
+    let mut p = o.clone();
+    p.extend(gyro.to_array());
+    p.extend(acc.to_array());
+    p.extend(gb.to_array());
+    p.extend(vb.to_array());
+    p.extend(w_world.to_array());
+    p.extend(&dq);
+    p.extend(&qd);
+    p.push(h);
+    p.extend(&s.tau);
+    p.extend(contact);
+    p.extend(vl.to_array());
+    p.extend(vr.to_array());
+    p.extend(air);
+    TaskOutput { obs: o, privileged: p, wm_state: Vec::new(), terms: t, reward, terminated, truncated }
 }

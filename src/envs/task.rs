@@ -1,5 +1,6 @@
-//! Task definitions: the T1 12-DoF joystick tasks of LIFT (TASKS_REFERENCE.md §1-2), as
-//! configuration that the task kernels read. Every number lives here, none in shader literals
+//! Task definitions: the T1 12-DoF joystick tasks of LIFT (TASKS_REFERENCE.md §1-2) and
+//! Playground's T1 (23-DoF) and G1 (29-DoF) joystick tasks (§3), as configuration that the task
+//! kernels read. Every number lives here, none in shader literals
 //! (docs/tasks.md lists them with their sources and the deviations from the released code).
 
 use std::collections::BTreeMap;
@@ -35,6 +36,37 @@ pub const REWARD_TERMS: [&str; 23] = [
     "feet_distance",
 ];
 
+/// The reward terms of the Playground T1/G1 joystick tasks, in the order of the per-term buffer
+/// (the union of both tasks' terms; a term a task does not use has scale 0 and is still logged).
+pub const PLAYGROUND_TERMS: [&str; 26] = [
+    "tracking_lin_vel",
+    "tracking_ang_vel",
+    "lin_vel_z",
+    "ang_vel_xy",
+    "orientation",
+    "base_height",
+    "torques",
+    "action_rate",
+    "energy",
+    "dof_acc",
+    "dof_vel",
+    "feet_slip",
+    "feet_clearance",
+    "feet_height",
+    "feet_air_time",
+    "feet_phase",
+    "alive",
+    "termination",
+    "stand_still",
+    "collision",
+    "contact_force",
+    "joint_deviation_hip",
+    "joint_deviation_knee",
+    "dof_pos_limits",
+    "pose",
+    "feet_distance",
+];
+
 /// Which observation layout, gait clock and reward formulas the kernel uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -44,6 +76,88 @@ pub enum Variant {
     /// T1LowDimSimFinetune: normalized layouts (actor 47, privileged 55, world-model 57),
     /// Booster-Gym clock, simplified reward.
     SimFinetune,
+    /// Playground T1Joystick (23-DoF): actor 85, privileged 180, T1 reward formulas.
+    T1Joystick,
+    /// Playground G1Joystick (29-DoF): actor 103, privileged 216, G1 reward formulas (pelvis
+    /// IMU, torso orientation, contact-force and hand-thigh collision terms, foot-foot
+    /// termination).
+    G1Joystick,
+}
+
+impl Variant {
+    /// The Playground layouts (T1Joystick, G1Joystick).
+    pub fn is_playground(self) -> bool {
+        matches!(self, Variant::T1Joystick | Variant::G1Joystick)
+    }
+
+    /// The kernel's VARIANT constant.
+    pub fn code(self) -> u32 {
+        match self {
+            Variant::Joystick => 0,
+            Variant::SimFinetune => 1,
+            Variant::T1Joystick => 2,
+            Variant::G1Joystick => 3,
+        }
+    }
+}
+
+/// A shape fixed to a link, for the contact sensors of the Playground tasks (lift simulates
+/// only foot-ground contact; these pairs are overlap tests, as MuJoCo's `found` sensors of
+/// Playground's explicit contact pairs).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum GeomShape {
+    /// Box of half sizes `half` centred at `pos`, axes along the link's.
+    Box { half: [f64; 3], pos: [f64; 3] },
+    /// Capsule around the segment `from`-`to`.
+    Capsule { from: [f64; 3], to: [f64; 3], radius: f64 },
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorGeom {
+    pub name: String,
+    /// URDF link the shape is given in.
+    pub link: String,
+    pub shape: GeomShape,
+}
+
+/// What the Playground T1/G1 tasks need beyond the common fields (TASKS_REFERENCE.md §3).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlaygroundConfig {
+    /// Site of the IMU on the floating root (gyro, velocimeter, accelerometer, gravity).
+    pub imu_site: String,
+    /// Site whose frame gives the torso orientation and velocities (G1's torso; T1's trunk).
+    pub torso_site: String,
+    /// Uniform noise half-width of the base linear velocity in the actor observation.
+    pub linvel_noise: f64,
+    pub max_foot_height: f64,
+    /// feet_air_time: air time threshold and cap, s.
+    pub air_time_range: [f64; 2],
+    /// stand_still applies when |command| < this.
+    pub stand_still_threshold: f64,
+    pub max_contact_force: f64,
+    /// joint_deviation_hip: the |c_y| (T1) or c_y (G1) threshold.
+    pub hip_deviation_threshold: f64,
+    /// dof_pos_limits: soft range = centre ± factor · half range.
+    pub soft_limit_factor: f64,
+    /// orientation: ‖z_torso − target‖² (G1); `None`: ‖z_xy‖² (T1).
+    pub orientation_target: Option<[f64; 3]>,
+    /// Total reward clipped to [0, clip] (T1: 1e4); `None`: not clipped (G1).
+    pub reward_clip: Option<f64>,
+    /// Hold the gait phase at (π, π) while the command is zero (T1).
+    pub freeze_phase_without_command: bool,
+    /// pose: per-joint weights, action order (empty: all 1).
+    pub pose_weights: Vec<f64>,
+    pub hip_roll_joints: Vec<String>,
+    pub hip_yaw_joints: Vec<String>,
+    pub knee_joints: Vec<String>,
+    pub geoms: Vec<SensorGeom>,
+    /// collision term: 1 when any of these pairs overlaps.
+    pub collision_pairs: Vec<[String; 2]>,
+    /// The episode terminates when any of these pairs overlaps.
+    pub termination_pairs: Vec<[String; 2]>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -96,6 +210,8 @@ pub struct TaskConfig {
     pub name: String,
     pub variant: Variant,
     pub robot: String,
+    /// Keyframe of the default pose (PD targets = default + action) and the reset pose.
+    pub keyframe: String,
     pub terrain: TerrainKind,
     /// Seed of the rough-terrain heightfield.
     pub terrain_seed: u64,
@@ -138,14 +254,21 @@ pub struct TaskConfig {
     pub nominal_friction: f64,
     /// Reward scales by term name (missing terms are 0).
     pub scales: BTreeMap<String, f64>,
+    /// The Playground tasks' own settings (required by T1Joystick and G1Joystick).
+    #[serde(default)]
+    pub playground: Option<PlaygroundConfig>,
 }
 
 /// Names of the built-in tasks.
-pub const TASKS: [&str; 4] = [
+pub const TASKS: [&str; 8] = [
     "t1-lowdim-joystick",
     "t1-lowdim-joystick-rough",
     "t1-lowdim-sim-finetune",
     "t1-lowdim-sim-finetune-rough",
+    "t1-joystick",
+    "t1-joystick-rough",
+    "g1-joystick",
+    "g1-joystick-rough",
 ];
 
 fn scales(pairs: &[(&str, f64)]) -> BTreeMap<String, f64> {
@@ -162,6 +285,8 @@ impl TaskConfig {
         let mut c = match base {
             "t1-lowdim-joystick" => Self::t1_lowdim_joystick(),
             "t1-lowdim-sim-finetune" => Self::t1_lowdim_sim_finetune(),
+            "t1-joystick" => Self::t1_joystick(),
+            "g1-joystick" => Self::g1_joystick(),
             _ => {
                 return Err(EnvError::Config(format!(
                     "unknown task `{name}` (--task): expected one of {}",
@@ -182,6 +307,7 @@ impl TaskConfig {
             name: "t1-lowdim-joystick".into(),
             variant: Variant::Joystick,
             robot: "t1_12dof".into(),
+            keyframe: "home".into(),
             terrain: TerrainKind::Flat,
             terrain_seed: 7,
             episode_length: 1000,
@@ -247,6 +373,7 @@ impl TaskConfig {
                 ("feet_yaw_mean", -1.0),
                 ("feet_distance", -10.0),
             ]),
+            playground: None,
         }
     }
 
@@ -280,26 +407,227 @@ impl TaskConfig {
         }
     }
 
-    /// Observation sizes: (actor, privileged, world-model state).
-    pub fn dims(&self) -> (usize, usize, usize) {
-        match self.variant {
-            Variant::Joystick => (47, 109, 0),
-            Variant::SimFinetune => (47, 55, 57),
+    /// Playground T1Joystick on the 23-DoF T1 (TASKS_REFERENCE.md §3; mujoco_playground
+    /// `locomotion/t1/joystick.py` and `randomize.py`).
+    pub fn t1_joystick() -> Self {
+        let base = Self::t1_lowdim_joystick();
+        Self {
+            name: "t1-joystick".into(),
+            variant: Variant::T1Joystick,
+            robot: "t1_23dof".into(),
+            gait_frequency: [1.25, 1.75],
+            base_height_target: 0.665,
+            randomization: Randomization {
+                // Upstream draws kp x U(0.9, 1.1) and only the ankle damping x U(0.5, 2).
+                kp_scale: [0.9, 1.1],
+                damping_scale: [1.0, 1.0],
+                ..base.randomization.clone()
+            },
+            scales: scales(&[
+                ("tracking_lin_vel", 1.0),
+                ("tracking_ang_vel", 0.5),
+                ("ang_vel_xy", -0.15),
+                ("orientation", -1.0),
+                ("feet_air_time", 2.0),
+                ("feet_slip", -0.25),
+                ("feet_phase", 1.0),
+                ("alive", 0.25),
+                ("joint_deviation_knee", -0.1),
+                ("joint_deviation_hip", -0.1),
+                ("dof_pos_limits", -1.0),
+                ("pose", -1.0),
+                ("feet_distance", -1.0),
+                ("collision", -1.0),
+            ]),
+            playground: Some(PlaygroundConfig {
+                imu_site: "imu".into(),
+                torso_site: "imu".into(),
+                linvel_noise: 0.1,
+                max_foot_height: 0.12,
+                air_time_range: [0.2, 0.5],
+                stand_still_threshold: 0.1,
+                max_contact_force: 500.0,
+                hip_deviation_threshold: 0.1,
+                soft_limit_factor: 0.95,
+                orientation_target: None,
+                reward_clip: Some(1e4),
+                freeze_phase_without_command: true,
+                pose_weights: vec![
+                    1.0, 1.0, // head
+                    0.1, 1.0, 1.0, 1.0, // left arm
+                    0.1, 1.0, 1.0, 1.0, // right arm
+                    1.0, // waist
+                    0.01, 1.0, 1.0, 0.01, 1.0, 1.0, // left leg
+                    0.01, 1.0, 1.0, 0.01, 1.0, 1.0, // right leg
+                ],
+                hip_roll_joints: vec!["Left_Hip_Roll".into(), "Right_Hip_Roll".into()],
+                hip_yaw_joints: vec!["Left_Hip_Yaw".into(), "Right_Hip_Yaw".into()],
+                knee_joints: vec!["Left_Knee_Pitch".into(), "Right_Knee_Pitch".into()],
+                geoms: ["left", "right"]
+                    .map(|side| SensorGeom {
+                        name: format!("{side}_foot"),
+                        link: format!("{side}_foot_link"),
+                        shape: GeomShape::Box { half: [0.1115, 0.05, 0.015], pos: [0.01, 0.0, -0.015] },
+                    })
+                    .to_vec(),
+                collision_pairs: vec![["left_foot".into(), "right_foot".into()]],
+                termination_pairs: vec![],
+            }),
+            ..base
         }
     }
 
-    /// Scales in `REWARD_TERMS` order; an unknown term name is an error naming it.
+    /// Playground G1Joystick on the 29-DoF G1 (TASKS_REFERENCE.md §3; mujoco_playground
+    /// `locomotion/g1/joystick.py` and `randomize.py`).
+    pub fn g1_joystick() -> Self {
+        let base = Self::t1_lowdim_joystick();
+        let capsule = |name: &str, link: &str, from: [f64; 3], to: [f64; 3], radius: f64| SensorGeom {
+            name: name.into(),
+            link: link.into(),
+            shape: GeomShape::Capsule { from, to, radius },
+        };
+        let mut geoms: Vec<SensorGeom> = ["left", "right"]
+            .map(|side| SensorGeom {
+                name: format!("{side}_foot"),
+                link: format!("{side}_ankle_roll_link"),
+                shape: GeomShape::Box { half: [0.09, 0.03, 0.008], pos: [0.04, 0.0, -0.029] },
+            })
+            .to_vec();
+        for side in ["left", "right"] {
+            geoms.push(capsule(
+                &format!("{side}_hand"),
+                &format!("{side}_wrist_yaw_link"),
+                [0.05, 0.0, 0.0],
+                [0.1, 0.0, 0.0],
+                0.05,
+            ));
+            geoms.push(capsule(
+                &format!("{side}_thigh"),
+                &format!("{side}_hip_roll_link"),
+                [0.02, 0.0, 0.0],
+                [0.02, 0.0, -0.2],
+                0.06,
+            ));
+        }
+        Self {
+            name: "g1-joystick".into(),
+            variant: Variant::G1Joystick,
+            robot: "g1_29dof".into(),
+            keyframe: "knees_bent".into(),
+            action_scale: 0.5,
+            push_magnitude: [0.1, 2.0],
+            command_range: [1.0, 0.5, 1.0],
+            gait_frequency: [1.25, 1.5],
+            base_height_target: 0.5,
+            randomization: Randomization {
+                floor_friction: [0.4, 1.0],
+                frictionloss_scale: [0.5, 2.0],
+                armature_scale: [1.0, 1.05],
+                link_mass_scale: [0.9, 1.1],
+                trunk_added_mass: [-1.0, 1.0],
+                kp_scale: [1.0, 1.0],
+                damping_scale: [1.0, 1.0],
+                ankle_damping_scale: [1.0, 1.0],
+                initial_joint_offset: 0.05,
+            },
+            scales: scales(&[
+                ("tracking_lin_vel", 1.0),
+                ("tracking_ang_vel", 0.75),
+                ("ang_vel_xy", -0.15),
+                ("orientation", -2.0),
+                ("feet_air_time", 2.0),
+                ("feet_slip", -0.25),
+                ("feet_phase", 1.0),
+                ("stand_still", -1.0),
+                ("termination", -100.0),
+                ("collision", -0.1),
+                ("contact_force", -0.01),
+                ("joint_deviation_knee", -0.1),
+                ("joint_deviation_hip", -0.25),
+                ("dof_pos_limits", -1.0),
+                ("pose", -0.1),
+            ]),
+            playground: Some(PlaygroundConfig {
+                imu_site: "imu_pelvis".into(),
+                torso_site: "imu".into(),
+                linvel_noise: 0.1,
+                max_foot_height: 0.15,
+                air_time_range: [0.2, 0.5],
+                stand_still_threshold: 0.01,
+                max_contact_force: 500.0,
+                hip_deviation_threshold: 0.1,
+                soft_limit_factor: 0.95,
+                orientation_target: Some([0.073, 0.0, 1.0]),
+                reward_clip: None,
+                freeze_phase_without_command: false,
+                pose_weights: vec![],
+                hip_roll_joints: vec!["left_hip_roll_joint".into(), "right_hip_roll_joint".into()],
+                hip_yaw_joints: vec!["left_hip_yaw_joint".into(), "right_hip_yaw_joint".into()],
+                knee_joints: vec!["left_knee_joint".into(), "right_knee_joint".into()],
+                geoms,
+                collision_pairs: vec![
+                    ["left_hand".into(), "left_thigh".into()],
+                    ["right_hand".into(), "right_thigh".into()],
+                ],
+                termination_pairs: vec![["left_foot".into(), "right_foot".into()]],
+            }),
+            ..base
+        }
+    }
+
+    /// Observation sizes (actor, privileged, world-model state) for a robot with `nu` actuated
+    /// joints (the low-dim layouts are for 12).
+    pub fn dims_for(&self, nu: usize) -> (usize, usize, usize) {
+        match self.variant {
+            Variant::Joystick => (47, 109, 0),
+            Variant::SimFinetune => (47, 55, 57),
+            // v, gyro, gravity, command, q - q0, qd, last action, 4 phase features; then gyro,
+            // acc, gravity, v, world ω, q - q0, qd, height, τ, contacts, foot velocities, air.
+            Variant::T1Joystick | Variant::G1Joystick => {
+                let actor = 12 + 3 * nu + 4;
+                (actor, actor + 15 + 3 * nu + 1 + 2 + 6 + 2, 0)
+            }
+        }
+    }
+
+    /// Observation sizes for the task's own robot (T1 23-DoF: 85/180, G1 29-DoF: 103/216).
+    pub fn dims(&self) -> (usize, usize, usize) {
+        let nu = match self.variant {
+            Variant::T1Joystick => 23,
+            Variant::G1Joystick => 29,
+            _ => 12,
+        };
+        self.dims_for(nu)
+    }
+
+    /// The names of the per-term buffer's entries.
+    pub fn terms(&self) -> &'static [&'static str] {
+        if self.variant.is_playground() { &PLAYGROUND_TERMS } else { &REWARD_TERMS }
+    }
+
+    /// Scales in `terms()` order; an unknown term name is an error naming it.
     pub fn scale_vector(&self) -> Result<Vec<f32>, EnvError> {
+        let terms = self.terms();
         for k in self.scales.keys() {
-            if !REWARD_TERMS.contains(&k.as_str()) {
+            if !terms.contains(&k.as_str()) {
                 return Err(EnvError::Config(format!(
                     "task `{}`: unknown reward term `{k}` in scales (known: {})",
                     self.name,
-                    REWARD_TERMS.join(", ")
+                    terms.join(", ")
                 )));
             }
         }
-        Ok(REWARD_TERMS.iter().map(|t| self.scales.get(*t).copied().unwrap_or(0.0) as f32).collect())
+        Ok(terms.iter().map(|t| self.scales.get(*t).copied().unwrap_or(0.0) as f32).collect())
+    }
+
+    /// The Playground settings of a T1Joystick / G1Joystick task.
+    pub fn playground(&self) -> Result<&PlaygroundConfig, EnvError> {
+        self.playground.as_ref().ok_or_else(|| {
+            EnvError::Config(format!(
+                "task `{}`: variant {:?} needs a [playground] table",
+                self.name, self.variant
+            ))
+        })
     }
 
     /// Check ranges and sizes; errors name the field.
@@ -337,6 +665,36 @@ impl TaskConfig {
         }
         if !(0.0..=1.0).contains(&self.zero_command_probability) {
             return bad("zero_command_probability", "must be in [0, 1]".into());
+        }
+        if self.variant.is_playground() {
+            let pg = self.playground()?;
+            let names: Vec<&str> = pg.geoms.iter().map(|g| g.name.as_str()).collect();
+            for (field, pairs) in
+                [("collision_pairs", &pg.collision_pairs), ("termination_pairs", &pg.termination_pairs)]
+            {
+                for pair in pairs {
+                    for n in pair {
+                        if !names.contains(&n.as_str()) {
+                            return bad(
+                                &format!("playground.{field}"),
+                                format!(
+                                    "names geom `{n}`, which is not in playground.geoms (known: {})",
+                                    names.join(", ")
+                                ),
+                            );
+                        }
+                    }
+                }
+            }
+            if !(pg.air_time_range[0] <= pg.air_time_range[1]) {
+                return bad(
+                    "playground.air_time_range",
+                    format!("must be [lo, hi] with lo <= hi, got {:?}", pg.air_time_range),
+                );
+            }
+            if !(pg.max_foot_height > 0.0) {
+                return bad("playground.max_foot_height", "must be > 0".into());
+            }
         }
         self.scale_vector().map(|_| ())
     }

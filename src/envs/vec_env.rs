@@ -8,11 +8,11 @@ use crate::robot::RobotModel;
 use crate::sim::{SimConfig, Simulator, Terrain};
 
 use super::EnvError;
-use super::t1_lowdim::{
-    FLAG_FORCE_RESET, FrameParams, JointParams, T1LowDimKernels, TaskBuffers, TaskParams, frames,
+use super::joystick::{
+    FLAG_FORCE_RESET, FrameParams, JointParams, JoystickKernels, TaskBuffers, TaskParams, frames,
     joint_params, task_params, task_slots,
 };
-use super::task::{REWARD_TERMS, TaskConfig, TerrainKind};
+use super::task::{TaskConfig, TerrainKind};
 
 /// The rough terrain of the rough variants: a 10 m × 10 m patch of 0.05 m cells with bumps of up
 /// to 0.05 m (Playground's rough scene: 10 × 10 m heightfield, 0.05 m height scale).
@@ -34,7 +34,7 @@ pub struct EnvStep {
     pub reward: f32,
     pub terminated: bool,
     pub truncated: bool,
-    /// Unscaled reward terms, `REWARD_TERMS` order.
+    /// Unscaled reward terms, `TaskConfig::terms()` order.
     pub terms: Vec<f32>,
 }
 
@@ -56,16 +56,16 @@ pub struct VecEnv {
     pub final_obs: GpuBuffer<f32>,
     /// [N][3]: reward, terminated, truncated.
     pub rdone: GpuBuffer<f32>,
-    /// [N][23]: unscaled reward terms.
+    /// [N][terms]: unscaled reward terms (`TaskConfig::terms()`).
     pub terms: GpuBuffer<f32>,
-    /// Per-env task state, [slot][N] (t1_lowdim::T_* slots).
+    /// Per-env task state, [slot][N] (joystick::T_* slots).
     pub task: GpuBuffer<f32>,
     _frames: GpuBuffer<FrameParams>,
     _joints: GpuBuffer<JointParams>,
     _scales: GpuBuffer<f32>,
     params_buf: wgpu::Buffer,
     params: TaskParams,
-    kernels: T1LowDimKernels,
+    kernels: JoystickKernels,
 }
 
 impl VecEnv {
@@ -75,17 +75,23 @@ impl VecEnv {
             return Err(EnvError::Config("--envs must be >= 1".into()));
         }
         let model = RobotModel::load(&config.robot)?;
-        if model.nu() != 12 || !model.floating() {
+        if !model.floating() || (!config.variant.is_playground() && model.nu() != 12) {
             return Err(EnvError::Config(format!(
-                "task `{}` needs the floating 12-DoF T1 (robot t1_12dof); robot `{}` has {} actuated joints",
+                "task `{}` needs a floating humanoid{}; robot `{}` has {} actuated joints",
                 config.name,
+                if config.variant.is_playground() { "" } else { " with 12 actuated joints (t1_12dof)" },
                 config.robot,
                 model.nu()
             )));
         }
         let home = model
-            .keyframe("home")
-            .ok_or_else(|| EnvError::Config(format!("robot `{}` has no `home` keyframe", model.name)))?
+            .keyframe(&config.keyframe)
+            .ok_or_else(|| {
+                EnvError::Config(format!(
+                    "task `{}`: robot `{}` has no `{}` keyframe (field keyframe)",
+                    config.name, model.name, config.keyframe
+                ))
+            })?
             .clone();
         let default_q: Vec<f64> = model.actuated_q_indices().iter().map(|&i| home.q[i]).collect();
         let terrain = match config.terrain {
@@ -93,16 +99,16 @@ impl VecEnv {
             TerrainKind::Rough => rough_terrain(config.terrain_seed),
         };
         let sim_config = SimConfig { friction: config.nominal_friction, ..SimConfig::default() };
-        let (frame_bodies, frame_params) = frames(&model)?;
-        let joints = joint_params(&model, &default_q, config.action_scale);
+        let set = frames(&model, &config)?;
+        let joints = joint_params(&model, &config, &default_q)?;
         let params =
             task_params(&config, &model, &terrain, num_envs, sim_config.ctrl_dt(), sim_config.gravity)?;
         let sim = Simulator::new(ctx, model.clone(), sim_config, terrain, num_envs)?;
-        let (obs_dim, priv_dim, wm_dim) = config.dims();
+        let (obs_dim, priv_dim, wm_dim) = config.dims_for(model.nu());
         let row = obs_dim + priv_dim + wm_dim;
         let n = num_envs;
         let nu = model.nu();
-        let frames_buf = GpuBuffer::from_slice(ctx, "task frames", &frame_params)?;
+        let frames_buf = GpuBuffer::from_slice(ctx, "task frames", &set.params)?;
         let joints_buf = GpuBuffer::from_slice(ctx, "task joints", &joints)?;
         let scales = GpuBuffer::from_slice(ctx, "reward scales", &config.scale_vector()?)?;
         let task = GpuBuffer::zeroed(ctx, "task state", task_slots(nu) * n)?;
@@ -110,13 +116,13 @@ impl VecEnv {
         let cur = GpuBuffer::zeroed(ctx, "observations", row * n)?;
         let final_obs = GpuBuffer::zeroed(ctx, "final observations", row * n)?;
         let rdone = GpuBuffer::zeroed(ctx, "reward and done flags", 3 * n)?;
-        let terms = GpuBuffer::zeroed(ctx, "reward terms", REWARD_TERMS.len() * n)?;
+        let terms = GpuBuffer::zeroed(ctx, "reward terms", config.terms().len() * n)?;
         let params_buf = uniform_buffer(ctx, "task params", &params);
-        let kernels = T1LowDimKernels::new(
+        let kernels = JoystickKernels::new(
             ctx,
             &sim,
-            &frame_bodies,
-            &frame_params.iter().map(|f| f.role).collect::<Vec<_>>(),
+            &config,
+            &set,
             &params,
             &params_buf,
             &TaskBuffers {
@@ -203,7 +209,7 @@ impl VecEnv {
         self.submit_one(ctx, |k, pass| k.encode_pre(pass));
     }
 
-    fn submit_one(&self, ctx: &GpuContext, f: impl Fn(&T1LowDimKernels, &mut wgpu::ComputePass<'_>)) {
+    fn submit_one(&self, ctx: &GpuContext, f: impl Fn(&JoystickKernels, &mut wgpu::ComputePass<'_>)) {
         let mut enc =
             ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("env pass") });
         {
@@ -248,7 +254,7 @@ impl VecEnv {
         let (cur, next, rdone, terms) =
             (self.cur.read(ctx)?, self.final_obs.read(ctx)?, self.rdone.read(ctx)?, self.terms.read(ctx)?);
         let (o, p, r) = (self.obs_dim, self.priv_dim, self.row);
-        let nt = REWARD_TERMS.len();
+        let nt = self.config.terms().len();
         Ok((0..self.num_envs)
             .map(|e| {
                 let c = &cur[e * r..(e + 1) * r];

@@ -3,8 +3,10 @@
 //! pushes, noise bounds and determinism.
 
 use glam::DVec3;
+use lift::envs::joystick::{
+    T_AIR, T_CMD, T_FREQ, T_LAST_ACT, T_PHASE, T_PUSH_INTERVAL, T_STEP, t_last_contact, t_swing_peak,
+};
 use lift::envs::reference::{TaskInput, TaskOutput, evaluate};
-use lift::envs::t1_lowdim::{T_AIR, T_CMD, T_FREQ, T_LAST_ACT, T_PHASE, T_PUSH_INTERVAL, T_STEP};
 use lift::envs::{EnvStep, REWARD_TERMS, TaskConfig, Variant, VecEnv};
 use lift::gpu::GpuContext;
 use lift::robot::RobotModel;
@@ -12,10 +14,10 @@ use lift::robot::dynamics::forward_kinematics;
 
 use crate::support::Rng;
 
-const DT: f64 = 0.02;
+pub(crate) const DT: f64 = 0.02;
 
 /// A task config with every source of randomness in the observed step off.
-fn quiet(name: &str) -> TaskConfig {
+pub(crate) fn quiet(name: &str) -> TaskConfig {
     let mut c = TaskConfig::preset(name).unwrap();
     c.noise = false;
     c.push = false;
@@ -28,7 +30,7 @@ fn model() -> RobotModel {
 }
 
 /// Base height that puts the lowest contact point `clearance` above the plane.
-fn height_for(model: &RobotModel, q: &[f64], clearance: f64) -> f64 {
+pub(crate) fn height_for(model: &RobotModel, q: &[f64], clearance: f64) -> f64 {
     let kin = forward_kinematics(model, q, None);
     let low = model
         .contacts
@@ -38,7 +40,7 @@ fn height_for(model: &RobotModel, q: &[f64], clearance: f64) -> f64 {
     q[2] - low + clearance
 }
 
-fn quat_rpy(roll: f64, pitch: f64, yaw: f64) -> [f64; 4] {
+pub(crate) fn quat_rpy(roll: f64, pitch: f64, yaw: f64) -> [f64; 4] {
     let q = glam::DQuat::from_euler(glam::EulerRot::ZYX, yaw, pitch, roll);
     [q.w, q.x, q.y, q.z]
 }
@@ -72,7 +74,7 @@ fn random_input(model: &RobotModel, variant: Variant, rng: &mut Rng, e: usize) -
             let l = rng.uniform(-3.1, 3.1);
             [l, (l + 2.0 * std::f64::consts::PI) % (2.0 * std::f64::consts::PI) - std::f64::consts::PI]
         }
-        Variant::SimFinetune => [rng.uniform(0.0, 0.99), 0.0],
+        _ => [rng.uniform(0.0, 0.99), 0.0],
     };
     TaskInput {
         q,
@@ -87,11 +89,14 @@ fn random_input(model: &RobotModel, variant: Variant, rng: &mut Rng, e: usize) -
         last_action: (0..nu).map(|_| rng.uniform(-1.0, 1.0)).collect(),
         action: (0..nu).map(|_| rng.uniform(-1.0, 1.0)).collect(),
         step: (rng.uniform(0.0, 900.0)) as u32,
+        last_contact: [0.0; 2],
+        swing_peak: [0.0; 2],
+        contact_force: Vec::new(),
     }
 }
 
 /// Write crafted inputs into a reset env and run the post-step alone.
-fn observe(ctx: &GpuContext, env: &VecEnv, inputs: &[TaskInput]) -> Vec<EnvStep> {
+pub(crate) fn observe(ctx: &GpuContext, env: &VecEnv, inputs: &[TaskInput]) -> Vec<EnvStep> {
     let n = env.num_envs;
     let sizes = env.sim.buffers.sizes;
     let qs: Vec<Vec<f64>> = inputs.iter().map(|s| s.q.clone()).collect();
@@ -105,6 +110,11 @@ fn observe(ctx: &GpuContext, env: &VecEnv, inputs: &[TaskInput]) -> Vec<EnvStep>
         }
         for k in 0..sizes.nu {
             aux[(1 + sizes.nv + k) * n + e] = s.tau[k] as f32;
+        }
+        for (c, f) in s.contact_force.iter().enumerate() {
+            for k in 0..3 {
+                aux[(1 + sizes.nv + sizes.nu + 3 * c + k) * n + e] = f[k] as f32;
+            }
         }
     }
     env.sim.state.aux.write(ctx, &aux).unwrap();
@@ -122,6 +132,10 @@ fn observe(ctx: &GpuContext, env: &VecEnv, inputs: &[TaskInput]) -> Vec<EnvStep>
         for k in 0..sizes.nu {
             r[T_LAST_ACT + k] = s.last_action[k] as f32;
         }
+        for k in 0..2 {
+            r[t_last_contact(sizes.nu) + k] = s.last_contact[k] as f32;
+            r[t_swing_peak(sizes.nu) + k] = s.swing_peak[k] as f32;
+        }
     }
     env.write_task_state(ctx, &rows).unwrap();
     let actions: Vec<f32> = inputs.iter().flat_map(|s| s.action.iter().map(|&a| a as f32)).collect();
@@ -130,11 +144,11 @@ fn observe(ctx: &GpuContext, env: &VecEnv, inputs: &[TaskInput]) -> Vec<EnvStep>
     env.read(ctx).unwrap()
 }
 
-fn close(a: f32, b: f64, tol: f64) -> bool {
+pub(crate) fn close(a: f32, b: f64, tol: f64) -> bool {
     (a as f64 - b).abs() <= tol * (1.0 + b.abs())
 }
 
-fn compare(what: &str, e: usize, gpu: &[f32], cpu: &[f64], tol: f64, names: Option<&[&str]>) {
+pub(crate) fn compare(what: &str, e: usize, gpu: &[f32], cpu: &[f64], tol: f64, names: Option<&[&str]>) {
     assert_eq!(gpu.len(), cpu.len(), "{what}: length");
     for (i, (g, c)) in gpu.iter().zip(cpu).enumerate() {
         let name = names.map_or(String::new(), |n| format!(" ({})", n[i]));
@@ -167,12 +181,12 @@ fn check_against_reference(name: &str, seed: u64) {
             let wrap = |x: f64| (x + std::f64::consts::PI) % two_pi - std::f64::consts::PI;
             let moving = s.command.iter().map(|c| c * c).sum::<f64>().sqrt() > 0.01;
             let phase = match config.variant {
+                Variant::SimFinetune => [(s.phase[0] + s.frequency * DT) % 1.0, s.phase[1]],
                 Variant::Joystick if moving => [
                     wrap(s.phase[0] + two_pi * s.frequency * DT),
                     wrap(s.phase[1] + two_pi * s.frequency * DT),
                 ],
-                Variant::Joystick => [std::f64::consts::PI; 2],
-                Variant::SimFinetune => [(s.phase[0] + s.frequency * DT) % 1.0, s.phase[1]],
+                _ => [std::f64::consts::PI; 2],
             };
             for k in 0..2 {
                 assert!(

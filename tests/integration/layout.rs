@@ -6,7 +6,7 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use lift::envs::t1_lowdim::T1LowDimKernels;
+use lift::envs::joystick::JoystickKernels;
 use lift::gpu::layout::StructLayout;
 use lift::gpu::shader::compose_with;
 use lift::sim::kernels::StepPhysics;
@@ -40,20 +40,19 @@ fn generated_step() -> String {
 /// The task kernels' generated include, for T1LowDimJoystick on t1_12dof.
 fn generated_kinematics() -> String {
     let model = lift::robot::RobotModel::load("t1_12dof").unwrap();
-    let (bodies, frames) = lift::envs::t1_lowdim::frames(&model).unwrap();
-    let roles: Vec<u32> = frames.iter().map(|f| f.role).collect();
     let config = lift::envs::TaskConfig::preset("t1-lowdim-joystick").unwrap();
+    let set = lift::envs::joystick::frames(&model, &config).unwrap();
     let terrain = lift::sim::Terrain::default();
     let params =
-        lift::envs::t1_lowdim::task_params(&config, &model, &terrain, 1, 0.02, [0.0, 0.0, -9.81]).unwrap();
-    T1LowDimKernels::generated(&lift::sim::codegen::Topology::of(&model), &bodies, &roles, &params)
+        lift::envs::joystick::task_params(&config, &model, &terrain, 1, 0.02, [0.0, 0.0, -9.81]).unwrap();
+    JoystickKernels::generated(&lift::sim::codegen::Topology::of(&model), &config, &set, &params).unwrap()
 }
 
 fn compose_from_disk(path: &str) -> String {
     let root = shader_root();
     compose_with(path, &|p| match p {
         StepPhysics::GENERATED => Some(generated_step()),
-        T1LowDimKernels::GENERATED => Some(generated_kinematics()),
+        JoystickKernels::GENERATED => Some(generated_kinematics()),
         _ => std::fs::read_to_string(root.join(p)).ok(),
     })
     .unwrap_or_else(|e| panic!("{e}"))
@@ -107,7 +106,7 @@ fn includes(path: &str, out: &mut Vec<String>) {
     for line in text.lines() {
         if let Some(inc) = line.trim().strip_prefix("//!include ") {
             let inc = inc.trim().to_string();
-            if inc == StepPhysics::GENERATED || inc == T1LowDimKernels::GENERATED {
+            if inc == StepPhysics::GENERATED || inc == JoystickKernels::GENERATED {
                 continue;
             }
             if !out.contains(&inc) {

@@ -1,6 +1,7 @@
-// Task kernels of the T1 12-DoF joystick tasks (docs/tasks.md, TASKS_REFERENCE.md §1-2):
-// variant 0 T1LowDimJoystick (pretraining, Playground layout), variant 1 T1LowDimSimFinetune
-// (normalized layouts with the world-model state). One invocation per env.
+// Task kernels of the joystick tasks (docs/tasks.md, TASKS_REFERENCE.md §1-3): variant 0
+// T1LowDimJoystick (pretraining, Playground layout), variant 1 T1LowDimSimFinetune (normalized
+// layouts with the world-model state), variant 2 Playground T1Joystick (23-DoF), variant 3
+// Playground G1Joystick (29-DoF). One invocation per env.
 //   pre_step:  actions -> PD targets (default pose + scale * clamp(a, -1, 1)), pushes.
 //   post_step: sensors from the generated forward kinematics, the reward terms, termination
 //              and truncation, the observation of the reached state, then auto-reset of
@@ -86,11 +87,21 @@ struct TaskParams {
     foot_box_offset: vec4<f32>,
     // strict termination: height lo, hi, |world velocity| max, |roll|, |pitch| max
     strict: vec4<f32>,
+    // Playground: max foot height, air-time threshold, air-time cap, stand-still threshold
+    pg0: vec4<f32>,
+    // Playground: max contact force, hip-deviation threshold, linvel noise, reward clip (< 0: none)
+    pg1: vec4<f32>,
+    // Playground: orientation target (xyz), w = 1 when set (else ‖z_xy‖²)
+    pg2: vec4<f32>,
+    // Playground: soft joint-limit factor, freeze the phase without a command (1), -, -
+    pg3: vec4<f32>,
 }
 
 struct FrameParams {
     // point in its body's frame (xyz), contact sphere radius (w)
     offset: vec4<f32>,
+    // sensor geoms: box half sizes, or capsule axis `to - from` (body frame) and radius (w)
+    extent: vec4<f32>,
     // FRAME_* role
     role: u32,
     _pad0: u32,
@@ -109,9 +120,11 @@ struct JointParams {
     v_index: u32,
     // 1 for ankle joints (their damping has its own randomization range)
     ankle: u32,
+    // Playground pose-term weight
+    pose_weight: f32,
+    // JOINT_HIP_ROLL | JOINT_HIP_YAW | JOINT_KNEE
+    group: u32,
     _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
 }
 
 @group(0) @binding(0) var<uniform> tp: TaskParams;
@@ -148,6 +161,13 @@ const FRAME_LEFT_FOOT: u32 = 1u;
 const FRAME_RIGHT_FOOT: u32 = 2u;
 const FRAME_LEFT_CONTACT: u32 = 3u;
 const FRAME_RIGHT_CONTACT: u32 = 4u;
+const FRAME_TORSO: u32 = 5u;
+const FRAME_GEOM: u32 = 6u;
+
+// joint groups
+const JOINT_HIP_ROLL: u32 = 1u;
+const JOINT_HIP_YAW: u32 = 2u;
+const JOINT_KNEE: u32 = 4u;
 
 
 // task state slots
@@ -161,10 +181,10 @@ const T_PUSH_STEP: u32 = 9u;
 const T_AIR: u32 = 10u;
 const T_COUNTER: u32 = 12u;
 const T_LAST_ACT: u32 = 13u;
-const NTASK: u32 = 13u + NU;
-
-// reward terms
-const NTERM: u32 = 23u;
+// Playground: last foot contacts, swing peaks
+const T_LAST_CONTACT: u32 = 13u + NU;
+const T_SWING_PEAK: u32 = 15u + NU;
+const NTASK: u32 = 17u + NU;
 
 var<private> env_id: u32;
 // 0: observations go to `next` (a finished episode's final row), 1: to `cur`.
@@ -172,10 +192,12 @@ var<private> obs_target: u32;
 // RNG stream counter within one invocation.
 var<private> stream: u32;
 
-// Generated per task at pipeline creation: VARIANT (0 joystick, 1 sim finetune), TASK_FLAGS
-// (NOISE | PUSH | DOMAIN_RANDOMIZATION | STRICT_TERMINATION | FIXED_COMMAND) and the model's
-// forward kinematics `env_kinematics()` (src/sim/codegen.rs). Constants rather than uniforms:
-// the compiler drops the code of other variants and disabled features.
+// Generated per task at pipeline creation (src/envs/joystick.rs): VARIANT (0 joystick, 1 sim
+// finetune, 2 Playground T1, 3 Playground G1), TASK_FLAGS (NOISE | PUSH |
+// DOMAIN_RANDOMIZATION | STRICT_TERMINATION | FIXED_COMMAND), NTERM, FRAME_TORSO_SLOT, the
+// model's forward kinematics `env_kinematics()` (src/sim/codegen.rs), `foot_force_left/right()`
+// and the sensor-pair tests `sensor_collision()`, `sensor_contact_termination()`. Constants
+// rather than uniforms: the compiler drops the code of other variants and disabled features.
 //!include envs/task_generated.wgsl
 
 fn num_envs() -> u32 {
@@ -273,6 +295,13 @@ struct Sensors {
     height: f32,
     quat: vec4<f32>,
     contact: vec2<f32>,
+    // world linear velocity of the IMU point
+    vworld: vec3<f32>,
+    // torso frame (Playground; the IMU's body for the low-dim tasks): rotation, world
+    // linear and angular velocity
+    torso_rot: mat3x3<f32>,
+    torso_v: vec3<f32>,
+    torso_w: vec3<f32>,
 }
 
 fn sensors() -> Sensors {
@@ -296,6 +325,10 @@ fn sensors() -> Sensors {
     s.quat = vec4<f32>(state[si(3u)], state[si(4u)], state[si(5u)], state[si(6u)]);
     let c = vec2<f32>(kin_touch[0], kin_touch[1]);
     s.contact = c;
+    s.vworld = kin_vel[FRAME_IMU];
+    s.torso_rot = kin_rot[FRAME_TORSO_SLOT];
+    s.torso_v = kin_vel[FRAME_TORSO_SLOT];
+    s.torso_w = kin_avel[FRAME_TORSO_SLOT];
     return s;
 }
 
@@ -337,12 +370,134 @@ fn boxes_overlap(ca: vec3<f32>, ra: mat3x3<f32>, ha: vec3<f32>, cb: vec3<f32>, r
     return true;
 }
 
+// Closest distance between segments p0-p1 and q0-q1 (clamped parameters).
+fn segment_distance(p0: vec3<f32>, p1: vec3<f32>, q0: vec3<f32>, q1: vec3<f32>) -> f32 {
+    let d1 = p1 - p0;
+    let d2 = q1 - q0;
+    let r = p0 - q0;
+    let a = dot(d1, d1);
+    let e = dot(d2, d2);
+    let f = dot(d2, r);
+    var sp = 0.0;
+    var tq = 0.0;
+    if (a <= 1e-12 && e <= 1e-12) {
+        return length(r);
+    }
+    if (a <= 1e-12) {
+        tq = clamp(f / e, 0.0, 1.0);
+    } else {
+        let c = dot(d1, r);
+        if (e <= 1e-12) {
+            sp = clamp(-c / a, 0.0, 1.0);
+        } else {
+            let b = dot(d1, d2);
+            let den = a * e - b * b;
+            if (den > 1e-12) {
+                sp = clamp((b * f - c * e) / den, 0.0, 1.0);
+            }
+            tq = (b * sp + f) / e;
+            if (tq < 0.0) {
+                tq = 0.0;
+                sp = clamp(-c / a, 0.0, 1.0);
+            } else if (tq > 1.0) {
+                tq = 1.0;
+                sp = clamp((b - c) / a, 0.0, 1.0);
+            }
+        }
+    }
+    return length((p0 + d1 * sp) - (q0 + d2 * tq));
+}
+
+// Do two capsules (segment ends, radius) overlap?
+fn capsules_overlap(a0: vec3<f32>, a1: vec3<f32>, ra: f32, b0: vec3<f32>, b1: vec3<f32>, rb: f32) -> bool {
+    return segment_distance(a0, a1, b0, b1) < ra + rb;
+}
+
+// Contact force (world, N) of contact point c, from the simulator's last substep.
+fn contact_force(c: u32) -> vec3<f32> {
+    return vec3<f32>(aux[si(A_CFORCE + 3u * c)], aux[si(A_CFORCE + 3u * c + 1u)], aux[si(A_CFORCE + 3u * c + 2u)]);
+}
+
 fn command() -> vec3<f32> {
     return vec3<f32>(tget(T_CMD), tget(T_CMD + 1u), tget(T_CMD + 2u));
 }
 
+// Playground T1/G1 rows (TASKS_REFERENCE.md §3): actor = v, gyro, gravity, command, q - q0,
+// qd, last action, (cos φL, cos φR, sin φL, sin φR); privileged = the actor row noise-free, then
+// gyro, accelerometer, gravity, v, world ω, q - q0, qd, height, τ, contacts, foot velocities,
+// air times.
+fn write_observation_pg(s: Sensors, noisy: bool) {
+    let c = command();
+    var nz = vec4<f32>(0.0);
+    var nv = 0.0;
+    if (noisy) {
+        nz = tp.noise;
+        nv = tp.pg1.z;
+    }
+    let n0 = rand4() * 2.0 - 1.0;
+    let n1 = rand4() * 2.0 - 1.0;
+    let n2 = rand4() * 2.0 - 1.0;
+    let vb_n = s.vb + nv * n0.xyz;
+    let gyro_n = s.gyro + nz.y * vec3<f32>(n0.w, n1.x, n1.y);
+    let gb_n = s.gb + nz.x * vec3<f32>(n1.z, n1.w, n2.x);
+    let pb = tp.obs_dim;
+    for (var k = 0u; k < 3u; k++) {
+        put(k, vb_n[k]);
+        put(3u + k, gyro_n[k]);
+        put(6u + k, gb_n[k]);
+        put(9u + k, c[k]);
+        put(pb + k, s.vb[k]);
+        put(pb + 3u + k, s.gyro[k]);
+        put(pb + 6u + k, s.gb[k]);
+        put(pb + 9u + k, c[k]);
+    }
+    let a = tp.obs_dim;
+    for (var k = 0u; k < NU; k++) {
+        let u = rand4() * 2.0 - 1.0;
+        let dq = jq(k) - joints[k].default_q;
+        let qd = jqd(k);
+        let la = tget(T_LAST_ACT + k);
+        put(12u + k, dq + nz.z * u.x);
+        put(12u + NU + k, qd + nz.w * u.y);
+        put(12u + 2u * NU + k, la);
+        put(pb + 12u + k, dq);
+        put(pb + 12u + NU + k, qd);
+        put(pb + 12u + 2u * NU + k, la);
+        put(pb + a + 15u + k, dq);
+        put(pb + a + 15u + NU + k, qd);
+        put(pb + a + 16u + 2u * NU + k, aux[si(A_ACT + k)]);
+    }
+    let ph = vec2<f32>(tget(T_PHASE), tget(T_PHASE + 1u));
+    let feats = vec4<f32>(cos(ph.x), cos(ph.y), sin(ph.x), sin(ph.y));
+    for (var k = 0u; k < 4u; k++) {
+        put(12u + 3u * NU + k, feats[k]);
+        put(pb + 12u + 3u * NU + k, feats[k]);
+    }
+    let vl = kin_vel[FRAME_LEFT_FOOT];
+    let vr = kin_vel[FRAME_RIGHT_FOOT];
+    let e = pb + a + 16u + 3u * NU;
+    for (var k = 0u; k < 3u; k++) {
+        put(pb + a + k, s.gyro[k]);
+        put(pb + a + 3u + k, s.acc[k]);
+        put(pb + a + 6u + k, s.gb[k]);
+        put(pb + a + 9u + k, s.vb[k]);
+        put(pb + a + 12u + k, s.wworld[k]);
+        put(e + 2u + k, vl[k]);
+        put(e + 5u + k, vr[k]);
+    }
+    put(pb + a + 15u + 2u * NU, s.height);
+    put(e, s.contact.x);
+    put(e + 1u, s.contact.y);
+    put(e + 8u, tget(T_AIR));
+    put(e + 9u, tget(T_AIR + 1u));
+}
+
 // Observation rows (into `next` or `cur` per obs_target) of the current state and task state.
 fn write_observation(s: Sensors, noisy: bool) {
+    if (VARIANT >= 2u) {
+        write_observation_pg(s, noisy);
+        return;
+    }
     let c = command();
     let moving = select(0.0, 1.0, length(c) > 0.01);
     if (VARIANT == 0u) {
@@ -537,6 +692,133 @@ fn reward_terms(s: Sensors) -> f32 {
     return reward_total;
 }
 
+// Swing-foot height target of Playground's gait (cubic Bezier up over the first half of the
+// cycle x = (φ + π) / 2π, down over the second).
+fn foot_height_target(phi: f32, h: f32) -> f32 {
+    let x = (phi + PI) / (2.0 * PI);
+    if (x <= 0.5) {
+        let t = 2.0 * x;
+        return h * (t * t * t + 3.0 * t * t * (1.0 - t));
+    }
+    let t = 2.0 * x - 1.0;
+    return h * (1.0 - (t * t * t + 3.0 * t * t * (1.0 - t)));
+}
+
+// Playground T1/G1 reward terms (unscaled, PLAYGROUND_TERMS order) of the reached state; `first`
+// marks a foot's first contact, `air` the air times after this step's increment, `peak` the
+// swing peaks, TASKS_REFERENCE.md §3.
+fn reward_terms_pg(s: Sensors, done: bool, first: vec2<f32>, air: vec2<f32>, peak: vec2<f32>) -> f32 {
+    reward_total = 0.0;
+    let c = command();
+    let cn = length(c);
+    let sigma = tp.reward.x;
+    let g1 = VARIANT == 3u;
+    let dv = c.xy - s.vb.xy;
+    term(0u, exp(-dot(dv, dv) / sigma));
+    term(1u, exp(-(c.z - s.gyro.z) * (c.z - s.gyro.z) / sigma));
+    if (g1) {
+        term(2u, s.vworld.z * s.vworld.z + s.torso_v.z * s.torso_v.z);
+        term(3u, s.torso_w.x * s.torso_w.x + s.torso_w.y * s.torso_w.y);
+    } else {
+        term(2u, s.vb.z * s.vb.z);
+        term(3u, s.gyro.x * s.gyro.x + s.gyro.y * s.gyro.y);
+    }
+    let up = s.torso_rot[2];
+    if (tp.pg2.w > 0.5) {
+        let d = up - tp.pg2.xyz;
+        term(4u, dot(d, d));
+    } else {
+        term(4u, up.x * up.x + up.y * up.y);
+    }
+    term(5u, (s.height - tp.reward.y) * (s.height - tp.reward.y));
+    var torques = 0.0;
+    var action_rate = 0.0;
+    var energy = 0.0;
+    var dof_acc = 0.0;
+    var dof_vel = 0.0;
+    var dev_all = 0.0;
+    var hip = 0.0;
+    var knee = 0.0;
+    var limits = 0.0;
+    var pose = 0.0;
+    let soft = tp.pg3.x;
+    let hip_gate = select(0.0, 1.0, abs(c.y) > tp.pg1.y);
+    let roll_w = select(1.0, 0.0, c.y > tp.pg1.y);
+    for (var k = 0u; k < NU; k++) {
+        let tau = aux[si(A_ACT + k)];
+        let qd = jqd(k);
+        let qdd = aux[si(A_QACC + joints[k].v_index)];
+        let q = jq(k);
+        let dq = q - joints[k].default_q;
+        torques += abs(tau);
+        let da = action(k) - tget(T_LAST_ACT + k);
+        action_rate += da * da;
+        energy += abs(qd * tau);
+        dof_acc += qdd * qdd;
+        dof_vel += qd * qd;
+        dev_all += abs(dq);
+        let grp = joints[k].group;
+        if ((grp & (JOINT_HIP_ROLL | JOINT_HIP_YAW)) != 0u) {
+            if (g1) {
+                hip += abs(dq) * select(1.0, roll_w, (grp & JOINT_HIP_ROLL) != 0u);
+            } else {
+                hip += abs(dq) * hip_gate;
+            }
+        }
+        if ((grp & JOINT_KNEE) != 0u) {
+            knee += abs(dq);
+        }
+        let mid = 0.5 * (joints[k].lower + joints[k].upper);
+        let half = 0.5 * soft * (joints[k].upper - joints[k].lower);
+        limits += max(mid - half - q, 0.0) + max(q - mid - half, 0.0);
+        pose += joints[k].pose_weight * dq * dq;
+    }
+    term(6u, torques);
+    term(7u, action_rate);
+    term(8u, energy);
+    term(9u, dof_acc);
+    term(10u, dof_vel);
+    term(11u, length(s.vworld.xy) * (s.contact.x + s.contact.y));
+    let pl = kin_pos[FRAME_LEFT_FOOT];
+    let pr = kin_pos[FRAME_RIGHT_FOOT];
+    let vl = kin_vel[FRAME_LEFT_FOOT];
+    let vr = kin_vel[FRAME_RIGHT_FOOT];
+    let hmax = tp.pg0.x;
+    term(12u, abs(pl.z - hmax) * sqrt(length(vl.xy)) + abs(pr.z - hmax) * sqrt(length(vr.xy)));
+    let el = peak.x / hmax - 1.0;
+    let er = peak.y / hmax - 1.0;
+    term(13u, el * el * first.x + er * er * first.y);
+    let cap = tp.pg0.z - tp.pg0.y;
+    var air_r = min((air.x - tp.pg0.y) * first.x, cap) + min((air.y - tp.pg0.y) * first.y, cap);
+    if (!g1) {
+        air_r *= select(0.0, 1.0, cn > 0.1);
+    }
+    term(14u, air_r);
+    let zl = pl.z - foot_height_target(tget(T_PHASE), hmax);
+    let zr = pr.z - foot_height_target(tget(T_PHASE + 1u), hmax);
+    var fp = exp(-(zl * zl + zr * zr) / 0.01);
+    if (g1) {
+        let moving = length(s.vworld.xy) > 0.1 || abs(s.wworld.z) > 0.1 || cn > 0.01;
+        fp *= select(0.0, 1.0, moving);
+    }
+    term(15u, fp);
+    term(16u, 1.0);
+    term(17u, select(0.0, 1.0, done));
+    term(18u, dev_all * select(0.0, 1.0, cn < tp.pg0.w));
+    term(19u, select(0.0, 1.0, sensor_collision()));
+    let fl = abs(dot(foot_force_left(), kin_rot[FRAME_LEFT_FOOT][2]));
+    let fr = abs(dot(foot_force_right(), kin_rot[FRAME_RIGHT_FOOT][2]));
+    term(20u, max(fl - tp.pg1.x, 0.0) + max(fr - tp.pg1.x, 0.0));
+    term(21u, hip);
+    term(22u, knee);
+    term(23u, limits);
+    term(24u, pose);
+    let yaw_b = yaw_of(s.rot);
+    let d = abs(cos(yaw_b) * (pl.y - pr.y) - sin(yaw_b) * (pl.x - pr.x));
+    term(25u, clamp(tp.reward.w - d, 0.0, 0.1));
+    return reward_total;
+}
+
 // ZYX Euler roll and pitch of the (unnormalized) base quaternion, as the released is_done.
 fn roll_pitch(q: vec4<f32>) -> vec2<f32> {
     let w = q.x; let x = q.y; let y = q.z; let z = q.w;
@@ -548,6 +830,10 @@ fn roll_pitch(q: vec4<f32>) -> vec2<f32> {
 fn terminated(s: Sensors) -> bool {
     let failed = aux[si(A_STATUS)] != 0.0;
     var done = failed || s.rot[2].z < 0.0;
+    if (VARIANT >= 2u) {
+        // Playground: the torso up-vector, and the contact pairs that end an episode.
+        done = failed || s.torso_rot[2].z < 0.0 || sensor_contact_termination();
+    }
     if ((TASK_FLAGS & STRICT_TERMINATION) != 0u) {
         let h = s.height;
         var healthy = h > tp.strict.x && h < tp.strict.y;
@@ -671,7 +957,7 @@ fn reset_env() {
     sample_command();
     let ug = rand4();
     var f = uni(ug.x, tp.gait.x, tp.gait.y);
-    if (VARIANT == 0u) {
+    if (VARIANT != 1u) {
         tset(T_PHASE, 0.0);
         tset(T_PHASE + 1u, PI);
     } else {
@@ -687,6 +973,9 @@ fn reset_env() {
     tset(T_AIR + 1u, 0.0);
     for (var k = 0u; k < NU; k++) {
         tset(T_LAST_ACT + k, 0.0);
+    }
+    for (var k = 0u; k < 4u; k++) {
+        tset(T_LAST_CONTACT + k, 0.0);
     }
 }
 
@@ -747,15 +1036,33 @@ fn post_step(@builtin(global_invocation_id) gid: vec3<u32>) {
         var step = 0u;
         if (phase == 0u) {
             // Air time accumulates before the observation, then clears on contact.
-            air = vec2<f32>(tget(T_AIR), tget(T_AIR + 1u)) + vec2<f32>(tp.dt);
+            let air0 = vec2<f32>(tget(T_AIR), tget(T_AIR + 1u));
+            air = air0 + vec2<f32>(tp.dt);
             tset(T_AIR, air.x);
             tset(T_AIR + 1u, air.y);
             if (VARIANT == 1u) {
                 // Booster-Gym clock, advanced before the observation and reward.
                 tset(T_PHASE, (tget(T_PHASE) + tget(T_FREQ) * tp.dt) % 1.0);
             }
-            let reward = clamp(reward_terms(s) * tp.dt, 0.0, 1e4);
             let term = terminated(s);
+            var reward = 0.0;
+            if (VARIANT >= 2u) {
+                // First contact: touching now or last step, after time in the air.
+                let filt = max(s.contact, vec2<f32>(tget(T_LAST_CONTACT), tget(T_LAST_CONTACT + 1u)));
+                let first = select(vec2<f32>(0.0), filt, air0 > vec2<f32>(0.0));
+                let peak = max(vec2<f32>(tget(T_SWING_PEAK), tget(T_SWING_PEAK + 1u)),
+                    vec2<f32>(kin_pos[FRAME_LEFT_FOOT].z, kin_pos[FRAME_RIGHT_FOOT].z));
+                tset(T_SWING_PEAK, peak.x * (1.0 - s.contact.x));
+                tset(T_SWING_PEAK + 1u, peak.y * (1.0 - s.contact.y));
+                tset(T_LAST_CONTACT, s.contact.x);
+                tset(T_LAST_CONTACT + 1u, s.contact.y);
+                reward = reward_terms_pg(s, term, first, air, peak) * tp.dt;
+                if (tp.pg1.w >= 0.0) {
+                    reward = clamp(reward, 0.0, tp.pg1.w);
+                }
+            } else {
+                reward = clamp(reward_terms(s) * tp.dt, 0.0, 1e4);
+            }
             step = tget_u(T_STEP) + 1u;
             let trunc = !term && step >= tp.episode_length;
             done = term || trunc;
@@ -779,13 +1086,14 @@ fn post_step(@builtin(global_invocation_id) gid: vec3<u32>) {
             tset_u(T_STEP, step);
             tset(T_AIR, air.x * (1.0 - s.contact.x));
             tset(T_AIR + 1u, air.y * (1.0 - s.contact.y));
-            if (VARIANT == 0u) {
+            if (VARIANT != 1u) {
                 for (var k = 0u; k < NU; k++) {
                     tset(T_LAST_ACT + k, action(k));
                 }
                 let f = tget(T_FREQ);
                 var ph = vec2<f32>(wrap(tget(T_PHASE) + 2.0 * PI * f * tp.dt), wrap(tget(T_PHASE + 1u) + 2.0 * PI * f * tp.dt));
-                if (length(command()) <= 0.01) {
+                let freeze = VARIANT == 0u || tp.pg3.y > 0.5;
+                if (freeze && length(command()) <= 0.01) {
                     ph = vec2<f32>(PI, PI);
                 }
                 tset(T_PHASE, ph.x);
