@@ -44,6 +44,9 @@ pub enum Command {
     Env(env::EnvCommand),
     /// SAC pretraining on a task (progress on stderr, metrics.jsonl in --out).
     Pretrain(pretrain::PretrainArgs),
+    /// Evaluate a pretraining run's checkpoint: deterministic actions, one episode per env;
+    /// return, episode length, terminations, velocity-tracking error (JSON on stdout).
+    Eval(pretrain::EvalArgs),
 }
 
 #[derive(Subcommand, Debug)]
@@ -86,6 +89,26 @@ pub enum BenchCommand {
         sizes: Vec<usize>,
         #[arg(long, default_value_t = 20)]
         updates: usize,
+    },
+    /// Full SAC gradient updates/s (critics, actor, α, targets) for a task's sizes.
+    Sac {
+        /// Minibatch rows.
+        #[arg(long, default_value_t = 1024)]
+        batch: usize,
+        /// Networks: `paper` (actor 512-256-128, critics 1024-512-256) or comma-separated
+        /// hidden sizes used for both, e.g. 256,256.
+        #[arg(long, default_value = "paper")]
+        nets: String,
+        /// Task whose observation, privileged and action sizes set the input and output layers.
+        #[arg(long, default_value = "t1-lowdim-joystick")]
+        task: String,
+        /// Backend: auto (wgpu on a GPU, flex on the CPU adapter), wgpu, flex, ndarray.
+        #[arg(long, default_value = "auto")]
+        backend: String,
+        #[arg(long, default_value_t = 20)]
+        updates: usize,
+        #[arg(long, default_value_t = 3)]
+        warmup: usize,
     },
     /// Simulator env-steps/s and physics-steps/s for a robot at several env counts.
     Sim {
@@ -174,11 +197,54 @@ pub fn run() -> Result<()> {
             println!("{}", serde_json::to_string_pretty(&out)?);
             Ok(())
         }
+        Command::Bench(BenchCommand::Sac { batch, nets, task, backend, updates, warmup }) => {
+            if batch == 0 || updates == 0 {
+                anyhow::bail!("--batch and --updates must be positive");
+            }
+            let (actor, critic) = if nets == "paper" {
+                (vec![512, 256, 128], vec![1024, 512, 256])
+            } else {
+                let h = nets
+                    .split(',')
+                    .map(|x| x.trim().parse::<usize>().ok().filter(|v| *v > 0))
+                    .collect::<Option<Vec<_>>>()
+                    .with_context(|| {
+                        format!("--nets `{nets}`: expected `paper` or positive sizes like 256,256")
+                    })?;
+                (h.clone(), h)
+            };
+            let config = lift::envs::TaskConfig::preset(&task)?;
+            let (o, p, _) = config.dims();
+            let a = match config.variant {
+                lift::envs::Variant::T1Joystick => 23,
+                lift::envs::Variant::G1Joystick => 29,
+                _ => 12,
+            };
+            let ctx = context(&cli.adapter)?;
+            let backend = lift::gpu::TrainBackend::resolve(backend.parse()?, &ctx);
+            let device = ctx.train_device(backend)?;
+            let (_, mut sac) = lift::rl::presets::preset(lift::rl::presets::for_task(&task))
+                .with_context(|| format!("no preset for task `{task}`"))?;
+            sac.sac.actor_hidden = actor.clone();
+            sac.sac.critic_hidden = critic.clone();
+            sac.sac.batch = batch;
+            let secs = lift::rl::train_probe::time_sac_updates(&device, &sac.sac, (o, p, a), warmup, updates);
+            eprintln!("{backend}: {:.1} ms per SAC update ({:.2} updates/s)", secs * 1e3, 1.0 / secs);
+            let out = serde_json::json!({
+                "bench": "sac_update", "backend": backend.to_string(), "adapter": ctx.summary.name,
+                "task": task, "dims": {"obs": o, "privileged": p, "action": a},
+                "actor_hidden": actor, "critic_hidden": critic, "batch": batch, "updates": updates,
+                "seconds_per_update": secs, "updates_per_second": 1.0 / secs,
+            });
+            println!("{}", serde_json::to_string_pretty(&out)?);
+            Ok(())
+        }
         Command::Bench(BenchCommand::Env { task, envs, steps, reps }) => {
             env::bench(&cli.adapter, &task, &envs, steps, reps)
         }
         Command::Env(cmd) => env::run(&cli.adapter, cmd),
         Command::Pretrain(args) => pretrain::run(&cli.adapter, args),
+        Command::Eval(args) => pretrain::eval(&cli.adapter, args),
         Command::Model(cmd) => model::run(cmd),
         Command::Sim(cmd) => sim::run(&cli.adapter, cmd),
     }

@@ -10,8 +10,9 @@ use lift::envs::pendulum::PendulumEnv;
 use lift::envs::{BatchEnv, TaskConfig, VecEnv};
 use lift::gpu::{TrainBackend, TrainBackendChoice};
 use lift::rl::checkpoint;
-use lift::rl::presets::{PRESETS, preset};
-use lift::rl::train::{CheckpointPlan, Learner, Progress, evaluate, log_fields, train};
+use lift::rl::overrides::Overrides;
+use lift::rl::presets::{PRESETS, for_task, preset};
+use lift::rl::train::{CheckpointPlan, EvalPlan, EvalReport, Learner, Progress, evaluate, log_fields, train};
 use lift::rl::translog::TransitionLog;
 
 use super::context;
@@ -49,14 +50,42 @@ pub struct PretrainArgs {
     /// Training backend: auto (wgpu on a GPU, flex on the CPU adapter), wgpu, flex, ndarray.
     #[arg(long, default_value = "auto")]
     backend: String,
+    /// TOML overrides of the preset: [train] (and [train.sac]), [task], envs (docs/rl.md).
+    /// Flags given on the command line win over the file.
+    #[arg(long)]
+    config: Option<std::path::PathBuf>,
+    /// Evaluate (deterministic actions, one full episode per env) every this many batched env
+    /// steps and at the end; 0: only at the end.
+    #[arg(long, default_value_t = 50)]
+    eval_every: usize,
+    /// Envs of each evaluation.
+    #[arg(long, default_value_t = 1024)]
+    eval_envs: usize,
 }
 
+/// One line for an evaluation report.
+pub fn eval_line(r: &EvalReport) -> String {
+    let track = match (r.lin_vel_error, r.ang_vel_error) {
+        (Some(l), Some(a)) => format!(", tracking error |v_xy| {l:.3} m/s, |ω_z| {a:.3} rad/s"),
+        _ => String::new(),
+    };
+    format!(
+        "evaluation over {} envs: return {:.2}, episode length {:.1}, terminated {:.0} %{track}",
+        r.envs,
+        r.mean_return,
+        r.mean_length,
+        100.0 * r.terminated_fraction
+    )
+}
+
+#[allow(clippy::too_many_arguments)]
 fn run_on<E: BatchEnv>(
     ctx: &lift::gpu::GpuContext,
     env: &mut E,
     eval_env: &mut E,
     args: &PretrainArgs,
     mut config: lift::rl::train::TrainConfig,
+    task_json: serde_json::Value,
     max_episode: usize,
 ) -> Result<()> {
     let n = env.num_envs();
@@ -98,7 +127,8 @@ fn run_on<E: BatchEnv>(
     let out = args.resume.clone().unwrap_or_else(|| args.out.clone());
     std::fs::create_dir_all(&out).with_context(|| format!("--out {}: cannot create", out.display()))?;
     let cfg_json = serde_json::json!({ "task": args.task, "envs": n, "backend": backend.to_string(),
-        "adapter": ctx.summary.name, "train": config });
+        "adapter": ctx.summary.name, "train": config, "task_config": task_json,
+        "eval_every": args.eval_every, "eval_envs": eval_env.num_envs() });
     super::write_atomic(&out.join("config.json"), serde_json::to_string_pretty(&cfg_json)?.as_bytes())?;
     let metrics_path = out.join("metrics.jsonl");
     // Appended to on resume, so the metrics of the whole run stay in one file.
@@ -121,10 +151,27 @@ fn run_on<E: BatchEnv>(
     };
     let mut err = None;
     let plan = CheckpointPlan { run_dir: &out, every: args.checkpoint_every, task: &args.task };
-    train(ctx, &mut learner, env, &config, start, log.as_mut(), Some(&plan), |p: &Progress| {
-        let sps = p.env_steps as f64 / p.seconds.max(1e-9);
-        bar.set_position(p.iteration as u64 + 1);
-        bar.set_message(format!(
+    let eval_seed = args.seed.wrapping_add(1000);
+    let eval_plan =
+        EvalPlan { env: &mut *eval_env, every: args.eval_every, max_steps: max_episode, seed: eval_seed };
+    let mut last_eval: Option<EvalReport> = None;
+    train(
+        ctx,
+        &mut learner,
+        env,
+        &config,
+        start,
+        log.as_mut(),
+        Some(&plan),
+        Some(eval_plan),
+        |p: &Progress| {
+            let sps = p.env_steps as f64 / p.seconds.max(1e-9);
+            if let Some(r) = &p.eval {
+                bar.println(format!("[{} env-steps] {}", p.env_steps, eval_line(r)));
+                last_eval = Some(*r);
+            }
+            bar.set_position(p.iteration as u64 + 1);
+            bar.set_message(format!(
             "env-steps {} ({sps:.0}/s), updates {} ({:.1}/s), return {}, α {:.4}, critic {:.4}, actor {:.3}",
             p.env_steps,
             p.updates,
@@ -134,10 +181,11 @@ fn run_on<E: BatchEnv>(
             p.losses.critic,
             p.losses.actor
         ));
-        if let Err(e) = writeln!(metrics, "{}", serde_json::to_string(p).unwrap()) {
-            err.get_or_insert(e);
-        }
-    })?;
+            if let Err(e) = writeln!(metrics, "{}", serde_json::to_string(p).unwrap()) {
+                err.get_or_insert(e);
+            }
+        },
+    )?;
     bar.finish();
     if let Some(mut l) = log {
         l.finish().with_context(|| format!("--log-transitions {}", l.dir.display()))?;
@@ -147,32 +195,123 @@ fn run_on<E: BatchEnv>(
         bail!("{}: {e}", metrics_path.display());
     }
     metrics.flush()?;
-    let (ret, len) = evaluate(ctx, &learner, eval_env, args.seed + 1000, max_episode)?;
-    let summary = serde_json::json!({ "eval_return": ret, "eval_episode_length": len,
-        "env_steps": config.iterations * n, "updates": learner.sac.updates });
-    eprintln!("evaluation (deterministic actions): mean return {ret:.2}, mean episode length {len:.1}");
+    let report = match last_eval {
+        Some(r) => r,
+        None => {
+            let r = evaluate(ctx, &learner, eval_env, eval_seed, max_episode)?;
+            eprintln!("{}", eval_line(&r));
+            r
+        }
+    };
+    let summary = serde_json::json!({ "eval": report, "env_steps": config.iterations * n,
+        "updates": learner.sac.updates });
     println!("{summary}");
     Ok(())
 }
 
-pub fn run(adapter: &str, args: PretrainArgs) -> Result<()> {
-    let name = args.preset.clone().unwrap_or_else(|| args.task.clone());
+/// The preset (or `--preset`), the `--config` overrides and the flags, in that order.
+fn settings(args: &PretrainArgs) -> Result<(usize, lift::rl::train::TrainConfig, Option<Overrides>)> {
+    let name = args.preset.clone().unwrap_or_else(|| for_task(&args.task).to_string());
     let Some((envs, config)) = preset(&name) else {
         bail!("--preset: unknown `{name}` (expected one of {})", PRESETS.join(", "));
     };
-    let envs = args.envs.unwrap_or(envs);
+    let overrides = args.config.as_deref().map(Overrides::load).transpose().map_err(anyhow::Error::msg)?;
+    let config = match &overrides {
+        Some(o) => o.apply("train", &config).map_err(anyhow::Error::msg)?,
+        None => config,
+    };
+    let envs = args.envs.or(overrides.as_ref().and_then(|o| o.envs)).unwrap_or(envs);
     if envs == 0 || args.steps == 0 {
         bail!("--envs and --steps must be >= 1");
     }
+    Ok((envs, config, overrides))
+}
+
+/// The task config of `name` with the `[task]` overrides applied (validated).
+pub fn task_config(name: &str, overrides: Option<&Overrides>) -> Result<TaskConfig> {
+    let task = TaskConfig::preset(name)?;
+    let task = match overrides {
+        Some(o) => o.apply("task", &task).map_err(anyhow::Error::msg)?,
+        None => task,
+    };
+    task.validate()?;
+    Ok(task)
+}
+
+pub fn run(adapter: &str, args: PretrainArgs) -> Result<()> {
+    let (envs, config, overrides) = settings(&args)?;
     let ctx = context(adapter)?;
     if args.task == "pendulum" {
+        if overrides.as_ref().is_some_and(|o| o.task.is_some()) {
+            bail!("--config: the pendulum has no [task] settings");
+        }
         let mut env = PendulumEnv::new(&ctx, envs)?;
         let mut eval_env = PendulumEnv::new(&ctx, 32)?;
-        return run_on(&ctx, &mut env, &mut eval_env, &args, config, 200);
+        return run_on(&ctx, &mut env, &mut eval_env, &args, config, serde_json::Value::Null, 200);
     }
-    let task = TaskConfig::preset(&args.task)?;
+    let task = task_config(&args.task, overrides.as_ref())?;
     let len = task.episode_length as usize;
     let mut env = VecEnv::new(&ctx, task.clone(), envs)?;
-    let mut eval_env = VecEnv::new(&ctx, task, envs.min(1024))?;
-    run_on(&ctx, &mut env, &mut eval_env, &args, config, len)
+    let mut eval_env = VecEnv::new(&ctx, task.clone(), args.eval_envs.max(1))?;
+    run_on(&ctx, &mut env, &mut eval_env, &args, config, serde_json::to_value(&task)?, len)
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct EvalArgs {
+    /// Run directory of `lift pretrain` (its checkpoint/ and config.json).
+    #[arg(long)]
+    run: std::path::PathBuf,
+    /// Envs (one deterministic episode each).
+    #[arg(long, default_value_t = 1024)]
+    envs: usize,
+    #[arg(long, default_value_t = 0)]
+    seed: u32,
+    /// Evaluate on another task with the same sizes (default: the run's own task and settings).
+    #[arg(long)]
+    task: Option<String>,
+    /// Training backend for the networks (as pretrain's --backend).
+    #[arg(long, default_value = "auto")]
+    backend: String,
+}
+
+/// `lift eval`: the checkpoint's deterministic policy over `--envs` full episodes.
+pub fn eval(adapter: &str, args: EvalArgs) -> Result<()> {
+    if args.envs == 0 {
+        bail!("--envs must be >= 1");
+    }
+    let st = checkpoint::read_state(&args.run).with_context(|| format!("--run {}", args.run.display()))?;
+    let ctx = context(adapter)?;
+    let backend = TrainBackend::resolve(args.backend.parse::<TrainBackendChoice>()?, &ctx);
+    let device = ctx.train_device(backend)?;
+    let name = args.task.clone().unwrap_or_else(|| st.task.clone());
+    let report = if name == "pendulum" {
+        let mut env = PendulumEnv::new(&ctx, args.envs)?;
+        let (learner, _) = checkpoint::load(&args.run, env.dims(), &device)
+            .with_context(|| format!("--run {}", args.run.display()))?;
+        evaluate(&ctx, &learner, &mut env, args.seed, 200)?
+    } else {
+        // The run's own task settings (with its --config overrides) unless --task names another.
+        let cfg_path = args.run.join("config.json");
+        let saved: Option<TaskConfig> = std::fs::read_to_string(&cfg_path)
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+            .and_then(|v| v.get("task_config").cloned())
+            .and_then(|v| serde_json::from_value(v).ok());
+        let task = match saved {
+            Some(t) if args.task.is_none() => t,
+            _ => task_config(&name, None)?,
+        };
+        let len = task.episode_length as usize;
+        let mut env = VecEnv::new(&ctx, task, args.envs)?;
+        let (learner, _) = checkpoint::load(&args.run, env.dims(), &device)
+            .with_context(|| format!("--run {}", args.run.display()))?;
+        evaluate(&ctx, &learner, &mut env, args.seed, len)?
+    };
+    eprintln!("{}", eval_line(&report));
+    println!(
+        "{}",
+        serde_json::json!({ "run": args.run, "task": name, "env_steps_trained": st.env_steps,
+            "updates": st.updates, "eval": report })
+    );
+    Ok(())
 }

@@ -42,6 +42,11 @@ pub trait BatchEnv {
     }
     /// Execute `actions` ([N][A], in [−1, 1]) for one control step.
     fn step_rows(&mut self, ctx: &GpuContext, actions: &[f32]) -> Result<StepRows, EnvError>;
+    /// Velocity-tracking errors of each env's reached state, from its privileged row:
+    /// (‖c_xy − v_xy‖ in m/s, |c_ω − ω_z| in rad/s). None for tasks without a velocity command.
+    fn tracking_errors(&self, _next_privileged: &[f32]) -> Option<Vec<[f64; 2]>> {
+        None
+    }
 }
 
 /// Split rows of `row` values into columns [a, b) for each env.
@@ -87,6 +92,18 @@ fn read_step(
 impl BatchEnv for VecEnv {
     fn num_envs(&self) -> usize {
         self.num_envs
+    }
+
+    fn tracking_errors(&self, next_privileged: &[f32]) -> Option<Vec<[f64; 2]>> {
+        Some(
+            next_privileged
+                .chunks(self.priv_dim)
+                .map(|row| {
+                    let (c, v) = self.config.tracking_from_privileged(row);
+                    [((c[0] - v[0]).powi(2) + (c[1] - v[1]).powi(2)).sqrt(), (c[2] - v[2]).abs()]
+                })
+                .collect(),
+        )
     }
 
     fn dims(&self) -> (usize, usize, usize) {

@@ -620,6 +620,21 @@ impl TaskConfig {
         Ok(terms.iter().map(|t| self.scales.get(*t).copied().unwrap_or(0.0) as f32).collect())
     }
 
+    /// From a privileged row (noise-free): the command (vx, vy, ωz) and the base's measured
+    /// (vx, vy, ωz) in the IMU frame, for the velocity-tracking error of evaluations.
+    pub fn tracking_from_privileged(&self, row: &[f32]) -> ([f64; 3], [f64; 3]) {
+        let g = |i: usize| row.get(i).copied().unwrap_or(0.0) as f64;
+        // Inverse of the finetune layouts' 2 (x − lo)/(hi − lo) − 1.
+        let un = |i: usize, lo: f64, hi: f64| lo + (g(i) + 1.0) * 0.5 * (hi - lo);
+        match self.variant {
+            Variant::Joystick => ([g(6), g(7), g(8)], [g(56), g(57), g(49)]),
+            Variant::SimFinetune => {
+                ([g(30), g(31), g(32)], [un(51, -0.2, 2.5), un(52, -0.5, 0.5), un(5, -1.5, 1.5)])
+            }
+            Variant::T1Joystick | Variant::G1Joystick => ([g(9), g(10), g(11)], [g(0), g(1), g(5)]),
+        }
+    }
+
     /// The Playground settings of a T1Joystick / G1Joystick task.
     pub fn playground(&self) -> Result<&PlaygroundConfig, EnvError> {
         self.playground.as_ref().ok_or_else(|| {

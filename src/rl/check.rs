@@ -8,7 +8,7 @@ use crate::envs::pendulum::PendulumEnv;
 use crate::gpu::GpuContext;
 
 use super::sac::{Losses, SacConfig};
-use super::train::{Learner, TrainConfig, evaluate, train};
+use super::train::{EvalPlan, Learner, TrainConfig, evaluate, train};
 
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct PendulumRun {
@@ -67,9 +67,11 @@ pub fn learn_pendulum(
     let mut env = PendulumEnv::new(ctx, run.envs)?;
     let mut learner = Learner::new(run.train.sac.clone(), (3, 3, 1), device, run.train.normalize);
     let mut last = Losses::default();
-    train(ctx, &mut learner, &mut env, &run.train, 0, None, None, |p| last = p.losses)?;
+    train(ctx, &mut learner, &mut env, &run.train, 0, None, None, None::<EvalPlan<'_, PendulumEnv>>, |p| {
+        last = p.losses
+    })?;
     let mut eval_env = PendulumEnv::new(ctx, run.eval_envs)?;
-    let (eval_return, _) = evaluate(ctx, &learner, &mut eval_env, run.train.seed + 1000, 200)?;
+    let eval_return = evaluate(ctx, &learner, &mut eval_env, run.train.seed + 1000, 200)?.mean_return;
     Ok(PendulumReport {
         eval_return,
         env_steps: run.train.iterations * run.envs,

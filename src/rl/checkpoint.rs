@@ -88,6 +88,18 @@ pub fn save(run_dir: &Path, learner: &Learner, state: &CheckpointState) -> Resul
     Ok(())
 }
 
+/// The state record of `run_dir`'s checkpoint (task, sizes, counters, config), checked.
+pub fn read_state(run_dir: &Path) -> Result<CheckpointState, CheckpointError> {
+    let state_path = run_dir.join("checkpoint").join("state.json");
+    let text = std::fs::read_to_string(&state_path).map_err(io(&state_path))?;
+    let st: CheckpointState =
+        serde_json::from_str(&text).map_err(|e| bad(&state_path, format!("not a lift checkpoint: {e}")))?;
+    if st.format != FORMAT {
+        return Err(bad(&state_path, format!("format `{}`, expected `{FORMAT}`", st.format)));
+    }
+    Ok(st)
+}
+
 /// Load the checkpoint of `run_dir` into a learner for a task of `dims` on `device`.
 pub fn load(
     run_dir: &Path,
@@ -96,12 +108,7 @@ pub fn load(
 ) -> Result<(Learner, CheckpointState), CheckpointError> {
     let dir = run_dir.join("checkpoint");
     let state_path = dir.join("state.json");
-    let text = std::fs::read_to_string(&state_path).map_err(io(&state_path))?;
-    let st: CheckpointState =
-        serde_json::from_str(&text).map_err(|e| bad(&state_path, format!("not a lift checkpoint: {e}")))?;
-    if st.format != FORMAT {
-        return Err(bad(&state_path, format!("format `{}`, expected `{FORMAT}`", st.format)));
-    }
+    let st = read_state(run_dir)?;
     if st.dims != dims {
         return Err(bad(
             &state_path,

@@ -8,6 +8,7 @@ pub mod check;
 pub mod checkpoint;
 pub mod dist;
 pub mod normalizer;
+pub mod overrides;
 pub mod polyak;
 pub mod presets;
 pub mod replay;

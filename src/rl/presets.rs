@@ -55,5 +55,18 @@ pub fn preset(name: &str) -> Option<(usize, TrainConfig)> {
     })
 }
 
+/// The preset a task trains with by default: the paper's row for its task family
+/// (T1LowDim for the 12-DoF tasks, "T1JoystickFlatTerrain" for the flat 23-DoF T1, "G1/T1
+/// Joystick" for the G1 and the rough T1).
+pub fn for_task(task: &str) -> &str {
+    match task {
+        t if t.starts_with("t1-lowdim-sim-finetune") => "t1-lowdim-sim-finetune",
+        t if t.starts_with("t1-lowdim-joystick") => "t1-lowdim-joystick",
+        "t1-joystick" | "t1-joystick-flat" => "t1-joystick-flat",
+        t if t.starts_with("t1-joystick") || t.starts_with("g1-joystick") => "joystick",
+        t => t,
+    }
+}
+
 pub const PRESETS: [&str; 5] =
     ["t1-lowdim-joystick", "t1-lowdim-sim-finetune", "joystick", "t1-joystick-flat", "pendulum"];

@@ -84,6 +84,7 @@ pub struct Temperature {
 }
 
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct SacConfig {
     pub actor_hidden: Vec<usize>,
     pub critic_hidden: Vec<usize>,

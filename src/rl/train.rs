@@ -15,6 +15,7 @@ use super::sac::{Batch, Losses, Sac, SacConfig};
 use super::translog::TransitionLog;
 
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct TrainConfig {
     /// Batched env steps (each is `num_envs` transitions).
     pub iterations: usize,
@@ -40,6 +41,9 @@ pub struct Progress {
     pub recent_return: Option<f64>,
     pub losses: Losses,
     pub seconds: f64,
+    /// The evaluation run after this step, if one was due.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub eval: Option<EvalReport>,
 }
 
 pub struct Learner {
@@ -81,15 +85,30 @@ pub fn rows(v: Vec<f32>, cols: usize, dev: &Device) -> Tensor<2> {
     Tensor::from_data(TensorData::new(v, [n, cols]), dev)
 }
 
+/// What an evaluation measured (deterministic actions, one episode per env).
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
+pub struct EvalReport {
+    pub envs: usize,
+    /// Mean undiscounted return and episode length.
+    pub mean_return: f64,
+    pub mean_length: f64,
+    /// Fraction of episodes that ended by termination (the rest ran to truncation or the cap).
+    pub terminated_fraction: f64,
+    /// Mean over all evaluated steps of ‖c_xy − v_xy‖ (m/s) and |c_ω − ω_z| (rad/s); None for
+    /// tasks without a velocity command.
+    pub lin_vel_error: Option<f64>,
+    pub ang_vel_error: Option<f64>,
+}
+
 /// Deterministic (mean) actions over every env of `env` from `seed` until each has finished one
-/// episode (or `max_steps`): mean undiscounted return and mean episode length.
+/// episode (or `max_steps`): returns, lengths, terminations and velocity-tracking errors.
 pub fn evaluate<E: BatchEnv>(
     ctx: &GpuContext,
     learner: &Learner,
     env: &mut E,
     seed: u32,
     max_steps: usize,
-) -> Result<(f64, f64), EnvError> {
+) -> Result<EvalReport, EnvError> {
     let n = env.num_envs();
     let (o, _, _) = env.dims();
     env.reset(ctx, seed)?;
@@ -97,17 +116,28 @@ pub fn evaluate<E: BatchEnv>(
     let mut ret = vec![0.0f64; n];
     let mut len = vec![0usize; n];
     let mut open = vec![true; n];
+    let mut terminated = 0usize;
+    let (mut err, mut steps) = ([0.0f64; 2], 0usize);
+    let mut tracked = false;
     for _ in 0..max_steps {
         let a = learner.act(obs, o, false);
         let r = env.step_rows(ctx, &a)?;
+        let track = env.tracking_errors(&r.next_privileged);
         for e in 0..n {
             if !open[e] {
                 continue;
             }
             ret[e] += r.reward[e] as f64;
             len[e] += 1;
+            if let Some(t) = &track {
+                tracked = true;
+                err[0] += t[e][0];
+                err[1] += t[e][1];
+                steps += 1;
+            }
             if r.terminated[e] != 0.0 || r.truncated[e] != 0.0 {
                 open[e] = false;
+                terminated += (r.terminated[e] != 0.0) as usize;
             }
         }
         if !open.iter().any(|x| *x) {
@@ -115,7 +145,23 @@ pub fn evaluate<E: BatchEnv>(
         }
         obs = r.obs;
     }
-    Ok((ret.iter().sum::<f64>() / n as f64, len.iter().sum::<usize>() as f64 / n as f64))
+    let per = |x: f64| (tracked && steps > 0).then(|| x / steps as f64);
+    Ok(EvalReport {
+        envs: n,
+        mean_return: ret.iter().sum::<f64>() / n as f64,
+        mean_length: len.iter().sum::<usize>() as f64 / n as f64,
+        terminated_fraction: terminated as f64 / n as f64,
+        lin_vel_error: per(err[0]),
+        ang_vel_error: per(err[1]),
+    })
+}
+
+/// Periodic evaluation during training: every `every` batched steps (0: never) on its own env.
+pub struct EvalPlan<'a, E> {
+    pub env: &'a mut E,
+    pub every: usize,
+    pub max_steps: usize,
+    pub seed: u32,
 }
 
 /// The fields of a transition log of `env`: privileged state, world-model state (if the task
@@ -157,6 +203,7 @@ pub fn train<E: BatchEnv>(
     start: usize,
     mut log: Option<&mut TransitionLog>,
     checkpoint: Option<&CheckpointPlan<'_>>,
+    mut eval: Option<EvalPlan<'_, E>>,
     mut on_progress: impl FnMut(&Progress),
 ) -> Result<(), EnvError> {
     let t0 = std::time::Instant::now();
@@ -252,7 +299,15 @@ pub fn train<E: BatchEnv>(
                     .map_err(|e| EnvError::Config(e.to_string()))?;
             }
         }
+        let done = it + 1;
+        let report = match eval.as_mut() {
+            Some(plan) if plan.every > 0 && (done % plan.every == 0 || done == config.iterations) => {
+                Some(evaluate(ctx, learner, plan.env, plan.seed, plan.max_steps)?)
+            }
+            _ => None,
+        };
         on_progress(&Progress {
+            eval: report,
             iteration: it,
             env_steps: (it + 1) * n,
             updates: learner.sac.updates,

@@ -51,3 +51,53 @@ pub fn time_updates(
     let _ = device.sync();
     (t0.elapsed().as_secs_f64() / updates as f64, loss_value)
 }
+
+/// Seconds per full SAC update (`Sac::update`: critics, actor, α, Polyak targets) with the
+/// networks and batch of `config`, for observation/privileged/action sizes `dims`, on a fixed
+/// random batch (after `warmup` updates). The losses are read back every update, as training
+/// does.
+pub fn time_sac_updates(
+    device: &Device,
+    config: &super::sac::SacConfig,
+    dims: (usize, usize, usize),
+    warmup: usize,
+    updates: usize,
+) -> f64 {
+    use super::sac::{Batch, Sac};
+    let (o, p, a) = dims;
+    let mut sac = Sac::new(config.clone(), o, p, a, device);
+    let dev = sac.device.clone();
+    let b = config.batch;
+    let uniform = |cols: usize, lo: f64, hi: f64| {
+        Tensor::<2>::random([b, cols], burn::tensor::Distribution::Uniform(lo, hi), &dev)
+    };
+    let batch = || Batch {
+        obs: uniform(o, -1.0, 1.0),
+        privileged: uniform(p, -1.0, 1.0),
+        action: uniform(a, -1.0, 1.0),
+        reward: uniform(1, 0.0, 0.1),
+        next_obs: uniform(o, -1.0, 1.0),
+        next_privileged: uniform(p, -1.0, 1.0),
+        terminated: uniform(1, 0.0, 1.0).greater_elem(0.98).float(),
+    };
+    let fixed = batch();
+    let copy = || Batch {
+        obs: fixed.obs.clone(),
+        privileged: fixed.privileged.clone(),
+        action: fixed.action.clone(),
+        reward: fixed.reward.clone(),
+        next_obs: fixed.next_obs.clone(),
+        next_privileged: fixed.next_privileged.clone(),
+        terminated: fixed.terminated.clone(),
+    };
+    let mut t0 = std::time::Instant::now();
+    for i in 0..warmup + updates {
+        if i == warmup {
+            let _ = device.sync();
+            t0 = std::time::Instant::now();
+        }
+        sac.update(copy());
+    }
+    let _ = device.sync();
+    t0.elapsed().as_secs_f64() / updates as f64
+}

@@ -475,3 +475,32 @@ fn g1_rollouts_are_bitwise_deterministic_per_seed() {
     assert_eq!(a, b);
     assert_ne!(a, c);
 }
+
+#[test]
+fn velocity_tracking_error_reads_command_and_base_velocity_of_every_layout() {
+    use lift::envs::BatchEnv;
+    let ctx = crate::support::ctx().expect("adapter");
+    for name in ["t1-lowdim-joystick", "t1-lowdim-sim-finetune", "t1-joystick"] {
+        let mut config = quiet(name);
+        config.command = lift::envs::CommandMode::Random;
+        let mut env = VecEnv::new(ctx, config.clone(), 2).unwrap();
+        env.reset(ctx, 1).unwrap();
+        let model = env.sim.model.clone();
+        let mut a = standing(&model, &config);
+        a.q[2] += 0.3; // off the ground: nothing but the crafted velocity moves
+        let mut b = a.clone();
+        // Env a translates at (0.3, −0.2) m/s under the command (0.5, 0.1, 0): error √(0.2² + 0.3²).
+        a.v[0] = 0.3;
+        a.v[1] = -0.2;
+        a.command = [0.5, 0.1, 0.0];
+        // Env b spins at 0.2 rad/s about z under the command (0, 0, 0.5): yaw-rate error 0.3.
+        b.v[5] = 0.2;
+        b.command = [0.0, 0.0, 0.5];
+        let out = observe(ctx, &env, &[a, b]);
+        let rows: Vec<f32> = out.iter().flat_map(|g| g.next_privileged.iter().copied()).collect();
+        let t = env.tracking_errors(&rows).unwrap();
+        assert!((t[0][0] - 0.13f64.sqrt()).abs() < 2e-4, "{name}: linear error {}", t[0][0]);
+        assert!(t[0][1].abs() < 2e-4, "{name}: angular error {}", t[0][1]);
+        assert!((t[1][1] - 0.3).abs() < 2e-4, "{name}: yaw-rate error {}", t[1][1]);
+    }
+}

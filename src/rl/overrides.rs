@@ -1,0 +1,138 @@
+//! `--config FILE.toml`: partial overrides of a run's settings on top of its preset. The file
+//! may hold a `[train]` table (fields of `TrainConfig`, with `[train.sac]` for `SacConfig`), a
+//! `[task]` table (fields of `envs::TaskConfig`, nested tables for its nested fields) and a
+//! top-level `envs`. Only the keys given change; an unknown key or a value of the wrong type is
+//! an error naming the file and the key.
+
+use std::path::Path;
+
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+
+/// The parsed override file.
+#[derive(Clone, Debug, Default)]
+pub struct Overrides {
+    pub path: std::path::PathBuf,
+    pub train: Option<toml::Table>,
+    pub task: Option<toml::Table>,
+    pub envs: Option<usize>,
+}
+
+fn err(path: &Path, what: impl std::fmt::Display) -> String {
+    format!("--config {}: {what}", path.display())
+}
+
+impl Overrides {
+    pub fn load(path: &Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| err(path, format!("cannot read: {e}")))?;
+        let mut table: toml::Table = text.parse().map_err(|e| err(path, e))?;
+        let mut take = |key: &str| -> Result<Option<toml::Table>, String> {
+            match table.remove(key) {
+                None => Ok(None),
+                Some(toml::Value::Table(t)) => Ok(Some(t)),
+                Some(_) => Err(err(path, format!("`{key}` must be a table ([{key}])"))),
+            }
+        };
+        let (train, task) = (take("train")?, take("task")?);
+        let envs = match table.remove("envs") {
+            None => None,
+            Some(toml::Value::Integer(n)) if n > 0 => Some(n as usize),
+            Some(v) => return Err(err(path, format!("`envs` must be a positive integer, got {v}"))),
+        };
+        if let Some(k) = table.keys().next() {
+            return Err(err(path, format!("unknown key `{k}` (expected [train], [task] or envs)")));
+        }
+        Ok(Self { path: path.to_path_buf(), train, task, envs })
+    }
+
+    /// `base` with the `[section]` keys of the file applied.
+    pub fn apply<T: Serialize + DeserializeOwned + Clone>(
+        &self,
+        section: &str,
+        base: &T,
+    ) -> Result<T, String> {
+        let patch = match section {
+            "train" => &self.train,
+            "task" => &self.task,
+            _ => return Err(err(&self.path, format!("no section `{section}`"))),
+        };
+        let Some(patch) = patch else { return Ok(base.clone()) };
+        let mut value = serde_json::to_value(base).map_err(|e| err(&self.path, e))?;
+        let patch = serde_json::to_value(patch).map_err(|e| err(&self.path, e))?;
+        merge(&mut value, patch, section).map_err(|e| err(&self.path, e))?;
+        serde_json::from_value(value).map_err(|e| err(&self.path, format!("[{section}]: {e}")))
+    }
+}
+
+/// Deep-merge `patch` into `base`: tables merge key by key, anything else replaces.
+fn merge(base: &mut serde_json::Value, patch: serde_json::Value, at: &str) -> Result<(), String> {
+    use serde_json::Value;
+    match (base, patch) {
+        (Value::Object(b), Value::Object(p)) => {
+            for (k, v) in p {
+                let here = format!("{at}.{k}");
+                match b.get_mut(&k) {
+                    Some(slot) if slot.is_object() && v.is_object() => merge(slot, v, &here)?,
+                    Some(slot) => *slot = v,
+                    None => {
+                        b.insert(k, v);
+                    }
+                }
+            }
+            Ok(())
+        }
+        (b, p) => {
+            *b = p;
+            Ok(())
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn write(name: &str, text: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("lift-overrides-{}-{name}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("run.toml");
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+
+    #[test]
+    fn keys_given_change_and_the_rest_stay() {
+        let (_, base) = crate::rl::presets::preset("t1-lowdim-joystick").unwrap();
+        let p = write(
+            "ok",
+            "envs = 64\n[train]\nupdates_per_step = 3\n[train.sac]\nbatch = 256\ngamma = 0.95\n[task]\nnoise = false\n[task.randomization]\nkp_scale = [0.8, 1.2]\n",
+        );
+        let o = Overrides::load(&p).unwrap();
+        assert_eq!(o.envs, Some(64));
+        let t: crate::rl::train::TrainConfig = o.apply("train", &base).unwrap();
+        assert_eq!((t.updates_per_step, t.sac.batch, t.sac.gamma), (3, 256, 0.95));
+        assert_eq!(
+            (t.min_fill, t.sac.tau, t.sac.critic_hidden.clone()),
+            (base.min_fill, base.sac.tau, base.sac.critic_hidden)
+        );
+        let task0 = crate::envs::TaskConfig::preset("t1-lowdim-joystick").unwrap();
+        let task: crate::envs::TaskConfig = o.apply("task", &task0).unwrap();
+        assert!(!task.noise && task.push);
+        assert_eq!(task.randomization.kp_scale, [0.8, 1.2]);
+        assert_eq!(task.randomization.damping_scale, task0.randomization.damping_scale);
+    }
+
+    #[test]
+    fn unknown_keys_and_wrong_types_name_the_file_and_key() {
+        let (_, base) = crate::rl::presets::preset("t1-lowdim-joystick").unwrap();
+        let p = write("bad", "[train.sac]\nbatchsize = 256\n");
+        let e = Overrides::load(&p).unwrap().apply("train", &base).unwrap_err();
+        assert!(e.contains("run.toml") && e.contains("batchsize"), "{e}");
+        let p = write("type", "[train]\nupdates_per_step = \"nine\"\n");
+        let e = Overrides::load(&p).unwrap().apply("train", &base).unwrap_err();
+        assert!(e.contains("run.toml") && e.contains("[train]"), "{e}");
+        let p = write("top", "learning_rate = 3\n");
+        let e = Overrides::load(&p).unwrap_err();
+        assert!(e.contains("learning_rate"), "{e}");
+    }
+}

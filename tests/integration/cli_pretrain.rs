@@ -1,0 +1,112 @@
+//! `lift pretrain` and `lift eval` end to end through the binary: a `--config` override file,
+//! periodic evaluation with velocity-tracking errors in metrics.jsonl, a checkpoint that
+//! `lift eval` reads back, and clear errors for a bad override file.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn lift() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_lift"));
+    c.env("LIFT_ADAPTER", "cpu");
+    c
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("lift-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn run_ok(c: &mut Command) -> String {
+    let out = c.output().expect("run lift");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "lift failed: {err}");
+    String::from_utf8(out.stdout).unwrap()
+}
+
+fn last_json(stdout: &str) -> serde_json::Value {
+    serde_json::from_str(stdout.lines().last().expect("a JSON line")).expect("JSON")
+}
+
+fn metrics(dir: &Path) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(dir.join("metrics.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
+#[test]
+fn pretrain_with_overrides_evaluates_periodically_and_lift_eval_reads_the_checkpoint() {
+    crate::support::ctx().expect("adapter");
+    let dir = scratch("t1");
+    let cfg = dir.join("small.toml");
+    std::fs::write(
+        &cfg,
+        "envs = 32\n[train]\nupdates_per_step = 1\nmin_fill = 64\nreplay_capacity = 4096\n\
+         [train.sac]\nactor_hidden = [32, 32]\ncritic_hidden = [32, 32]\nbatch = 64\n\
+         [task]\npush = false\n",
+    )
+    .unwrap();
+    let run = dir.join("run");
+    let out = run_ok(lift().args(["pretrain", "--task", "t1-lowdim-joystick", "--steps", "192"]).args([
+        "--config".as_ref(),
+        cfg.as_os_str(),
+        "--out".as_ref(),
+        run.as_os_str(),
+        "--eval-every".as_ref(),
+        "3".as_ref(),
+        "--eval-envs".as_ref(),
+        "8".as_ref(),
+    ]));
+    let summary = last_json(&out);
+    assert_eq!(summary["env_steps"], 192, "32 envs × 6 batched steps");
+    let eval = &summary["eval"];
+    assert_eq!(eval["envs"], 8);
+    assert!(eval["mean_length"].as_f64().unwrap() >= 1.0);
+    assert!(eval["lin_vel_error"].as_f64().unwrap() >= 0.0 && eval["ang_vel_error"].as_f64().unwrap() >= 0.0);
+    // The overrides reached the run: its config.json holds them.
+    let config: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("config.json")).unwrap()).unwrap();
+    assert_eq!(config["envs"], 32);
+    assert_eq!(config["train"]["sac"]["batch"], 64);
+    assert_eq!(config["train"]["sac"]["gamma"], 0.987, "untouched keys keep the preset's values");
+    assert_eq!(config["task_config"]["push"], false);
+    // Evaluations after batched steps 3 and 6 (the last), in the metrics.
+    let evals: Vec<usize> = metrics(&run)
+        .iter()
+        .filter(|m| m.get("eval").is_some())
+        .map(|m| m["iteration"].as_u64().unwrap() as usize + 1)
+        .collect();
+    assert_eq!(evals, vec![3, 6]);
+    // lift eval on the checkpoint: same task settings, its own env count and seed.
+    let out = run_ok(lift().args(["eval", "--envs", "4", "--seed", "3", "--run"]).arg(&run));
+    let e = last_json(&out);
+    assert_eq!(e["task"], "t1-lowdim-joystick");
+    assert_eq!(e["env_steps_trained"], 192);
+    assert_eq!(e["eval"]["envs"], 4);
+    assert!(e["eval"]["lin_vel_error"].as_f64().is_some());
+}
+
+#[test]
+fn a_bad_override_file_is_an_error_naming_file_and_key() {
+    let dir = scratch("bad");
+    let cfg = dir.join("typo.toml");
+    std::fs::write(&cfg, "[train.sac]\nbatch_size = 64\n").unwrap();
+    let out = lift()
+        .args(["pretrain", "--task", "pendulum", "--steps", "16", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(dir.join("run"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("typo.toml") && err.contains("batch_size"), "{err}");
+    assert!(!dir.join("run").exists(), "nothing is written for a rejected configuration");
+    let out = lift().args(["eval", "--run"]).arg(dir.join("missing")).output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("missing") && err.contains("state.json"), "{err}");
+}
