@@ -1,8 +1,14 @@
 //! `BatchEnv`: what a learner needs of a batched task, implemented by `VecEnv` (the humanoid
-//! tasks) and `PendulumEnv` (the learning check). Rows cross to the host here; a learner on the
-//! simulator's wgpu device can bind the same buffers instead.
+//! tasks) and `PendulumEnv` (the learning check). Two data paths (docs/rl.md):
+//! - host rows (`step_rows`): the env's buffers are read back to the host, then uploaded to the
+//!   training device; the path of a burn CPU backend on the software adapter;
+//! - device tensors (`step_tensors`): when the learner's burn device is the simulator's wgpu
+//!   device, `VecEnv` copies its buffers into burn tensors and the actions out of one with
+//!   buffer-to-buffer copies on the GPU, with no host round trip for the rows.
 
-use crate::gpu::{GpuBuffer, GpuContext};
+use burn::tensor::{Device, Tensor, TensorData};
+
+use crate::gpu::{GpuBuffer, GpuContext, with_tensor_buffer};
 
 use super::EnvError;
 use super::pendulum::PendulumEnv;
@@ -25,6 +31,44 @@ pub struct StepRows {
     pub truncated: Vec<f32>,
 }
 
+/// One step of every env as tensors on the training device, [N][dim].
+#[derive(Clone, Debug)]
+pub struct StepTensors {
+    pub obs: Tensor<2>,
+    pub privileged: Tensor<2>,
+    pub next_obs: Tensor<2>,
+    pub next_privileged: Tensor<2>,
+    /// World-model states (None for tasks without one).
+    pub wm_state: Option<Tensor<2>>,
+    pub next_wm_state: Option<Tensor<2>>,
+    /// [N][3]: reward, terminated, truncated.
+    pub rdone: Tensor<2>,
+}
+
+fn host_tensor(v: Vec<f32>, cols: usize, dev: &Device) -> Tensor<2> {
+    let n = v.len() / cols.max(1);
+    Tensor::from_data(TensorData::new(v, [n, cols]), dev)
+}
+
+/// `StepTensors` of host rows (the host data path).
+fn tensors_of_rows(r: StepRows, dims: (usize, usize, usize), wm: usize, dev: &Device) -> StepTensors {
+    let (o, p, _) = dims;
+    let n = r.reward.len();
+    let mut rdone = Vec::with_capacity(3 * n);
+    for e in 0..n {
+        rdone.extend([r.reward[e], r.terminated[e], r.truncated[e]]);
+    }
+    StepTensors {
+        obs: host_tensor(r.obs, o, dev),
+        privileged: host_tensor(r.privileged, p, dev),
+        next_obs: host_tensor(r.next_obs, o, dev),
+        next_privileged: host_tensor(r.next_privileged, p, dev),
+        wm_state: (wm > 0).then(|| host_tensor(r.wm_state, wm, dev)),
+        next_wm_state: (wm > 0).then(|| host_tensor(r.next_wm_state, wm, dev)),
+        rdone: host_tensor(rdone, 3, dev),
+    }
+}
+
 pub trait BatchEnv {
     fn num_envs(&self) -> usize;
     /// (actor observation, privileged observation, action) sizes.
@@ -42,6 +86,32 @@ pub trait BatchEnv {
     }
     /// Execute `actions` ([N][A], in [−1, 1]) for one control step.
     fn step_rows(&mut self, ctx: &GpuContext, actions: &[f32]) -> Result<StepRows, EnvError>;
+    /// The rows to act on now as tensors on `dev`: (obs, privileged, world-model state).
+    fn current_tensors(
+        &self,
+        ctx: &GpuContext,
+        dev: &Device,
+    ) -> Result<(Tensor<2>, Tensor<2>, Option<Tensor<2>>), EnvError> {
+        let (o, p, _) = self.dims();
+        let (obs, privileged) = self.current(ctx)?;
+        let wm = self.wm_dim();
+        let wm_t = if wm > 0 { Some(host_tensor(self.current_wm(ctx)?, wm, dev)) } else { None };
+        Ok((host_tensor(obs, o, dev), host_tensor(privileged, p, dev), wm_t))
+    }
+    /// One control step with `actions` ([N][A] on `dev`), everything it wrote as tensors on
+    /// `dev`. The default goes through the host (`step_rows`).
+    fn step_tensors(
+        &mut self,
+        ctx: &GpuContext,
+        actions: Tensor<2>,
+        dev: &Device,
+    ) -> Result<StepTensors, EnvError> {
+        let a: Vec<f32> =
+            actions.into_data().try_to_vec::<f32>().map_err(|e| EnvError::Config(format!("{e:?}")))?;
+        let dims = self.dims();
+        let wm = self.wm_dim();
+        Ok(tensors_of_rows(self.step_rows(ctx, &a)?, dims, wm, dev))
+    }
     /// Velocity-tracking errors of each env's reached state, from its privileged row:
     /// (‖c_xy − v_xy‖ in m/s, |c_ω − ω_z| in rad/s). None for tasks without a velocity command.
     fn tracking_errors(&self, _next_privileged: &[f32]) -> Option<Vec<[f64; 2]>> {
@@ -136,6 +206,143 @@ impl BatchEnv for VecEnv {
         self.step(ctx, 1);
         read_step(ctx, &self.cur, &self.final_obs, &self.rdone, self.row, self.obs_dim, self.priv_dim)
     }
+
+    fn current_tensors(
+        &self,
+        ctx: &GpuContext,
+        dev: &Device,
+    ) -> Result<(Tensor<2>, Tensor<2>, Option<Tensor<2>>), EnvError> {
+        if !on_sim_device(dev) {
+            let (o, p, _) = self.dims();
+            let (obs, privileged) = self.current(ctx)?;
+            let wm = (self.wm_dim > 0).then(|| self.current_wm(ctx)).transpose()?;
+            return Ok((
+                host_tensor(obs, o, dev),
+                host_tensor(privileged, p, dev),
+                wm.map(|w| host_tensor(w, self.wm_dim, dev)),
+            ));
+        }
+        let cur = Tensor::<2>::empty([self.num_envs, self.row], dev);
+        copy_into(ctx, &cur, |enc, dst| {
+            enc.copy_buffer_to_buffer(self.cur.raw(), 0, dst.buffer, dst.offset, self.cur.byte_size())
+        })?;
+        let (o, p, w) = (self.obs_dim, self.priv_dim, self.wm_dim);
+        Ok((
+            cur.clone().narrow(1, 0, o),
+            cur.clone().narrow(1, o, p),
+            (w > 0).then(|| cur.narrow(1, o + p, w)),
+        ))
+    }
+
+    fn step_tensors(
+        &mut self,
+        ctx: &GpuContext,
+        actions: Tensor<2>,
+        dev: &Device,
+    ) -> Result<StepTensors, EnvError> {
+        if !on_sim_device(dev) {
+            let a: Vec<f32> =
+                actions.into_data().try_to_vec::<f32>().map_err(|e| EnvError::Config(format!("{e:?}")))?;
+            let (dims, wm) = (self.dims(), self.wm_dim);
+            return Ok(tensors_of_rows(self.step_rows(ctx, &a)?, dims, wm, dev));
+        }
+        let (n, row) = (self.num_envs, self.row);
+        if actions.dims() != [n, self.nu()] {
+            return Err(EnvError::Config(format!(
+                "actions: shape {:?}, [{n}, {}] expected",
+                actions.dims(),
+                self.nu()
+            )));
+        }
+        // Actions in, one control step, the rows out: one submit, no host round trip.
+        let actions = actions.detach();
+        let cur = Tensor::<2>::empty([n, row], dev);
+        let fin = Tensor::<2>::empty([n, row], dev);
+        let rdone = Tensor::<2>::empty([n, 3], dev);
+        let gpu = |e: crate::gpu::GpuError| EnvError::Gpu(e);
+        with_tensor_buffer(&actions, |a| {
+            with_tensor_buffer(&cur, |c| {
+                with_tensor_buffer(&fin, |f| {
+                    with_tensor_buffer(&rdone, |r| {
+                        let mut enc = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                            label: Some("env step (device data path)"),
+                        });
+                        enc.copy_buffer_to_buffer(
+                            a.buffer,
+                            a.offset,
+                            self.actions.raw(),
+                            0,
+                            self.actions.byte_size(),
+                        );
+                        {
+                            let mut pass = enc.begin_compute_pass(&Default::default());
+                            self.encode_step(&mut pass);
+                        }
+                        enc.copy_buffer_to_buffer(
+                            self.cur.raw(),
+                            0,
+                            c.buffer,
+                            c.offset,
+                            self.cur.byte_size(),
+                        );
+                        enc.copy_buffer_to_buffer(
+                            self.final_obs.raw(),
+                            0,
+                            f.buffer,
+                            f.offset,
+                            self.final_obs.byte_size(),
+                        );
+                        enc.copy_buffer_to_buffer(
+                            self.rdone.raw(),
+                            0,
+                            r.buffer,
+                            r.offset,
+                            self.rdone.byte_size(),
+                        );
+                        ctx.queue.submit([enc.finish()]);
+                    })
+                })
+            })
+        })
+        .and_then(|x| x)
+        .and_then(|x| x)
+        .and_then(|x| x)
+        .map_err(gpu)?;
+        // The reached state: the final row where an episode ended, else the row to act on.
+        let done = rdone.clone().narrow(1, 1, 2).sum_dim(1).greater_elem(0.0).expand([n, row]);
+        let next = cur.clone().mask_where(done, fin);
+        let (o, p, w) = (self.obs_dim, self.priv_dim, self.wm_dim);
+        let cols = |t: &Tensor<2>, a: usize, b: usize| t.clone().narrow(1, a, b);
+        Ok(StepTensors {
+            obs: cols(&cur, 0, o),
+            privileged: cols(&cur, o, p),
+            next_obs: cols(&next, 0, o),
+            next_privileged: cols(&next, o, p),
+            wm_state: (w > 0).then(|| cols(&cur, o + p, w)),
+            next_wm_state: (w > 0).then(|| cols(&next, o + p, w)),
+            rdone,
+        })
+    }
+}
+
+/// Is `dev` a cubecl (wgpu) device, i.e. the simulator's own (the only wgpu device lift
+/// creates for burn is the one it shares, `GpuContext::burn_device`)?
+fn on_sim_device(dev: &Device) -> bool {
+    with_tensor_buffer(&Tensor::<2>::zeros([1, 1], dev), |_| ()).is_ok()
+}
+
+/// Record `f` (copies into `dst`'s buffer) and submit it.
+fn copy_into(
+    ctx: &GpuContext,
+    dst: &Tensor<2>,
+    f: impl FnOnce(&mut wgpu::CommandEncoder, wgpu::BufferBinding<'_>),
+) -> Result<(), EnvError> {
+    with_tensor_buffer(dst, |b| {
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        f(&mut enc, b);
+        ctx.queue.submit([enc.finish()]);
+    })?;
+    Ok(())
 }
 
 impl BatchEnv for PendulumEnv {

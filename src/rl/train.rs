@@ -73,6 +73,11 @@ impl Learner {
         if self.normalize { self.priv_norm.normalize(x) } else { x }
     }
 
+    /// Actions [N][A] for raw observation rows on the learner's device.
+    pub fn act_tensor(&self, obs: Tensor<2>, stochastic: bool) -> Tensor<2> {
+        self.sac.act(self.norm_obs(obs), stochastic)
+    }
+
     /// Actions [N][A] for raw observation rows.
     pub fn act(&self, obs: Vec<f32>, dim: usize, stochastic: bool) -> Vec<f32> {
         let x = self.norm_obs(rows(obs, dim, &self.sac.device));
@@ -222,22 +227,32 @@ pub fn train<E: BatchEnv>(
         ("terminated", 1),
     ];
     let mut replay = Replay::new(config.replay_capacity.max(n), &fields, &dev);
-    let (mut obs, mut privileged) = env.current(ctx)?;
-    let mut wm = env.current_wm(ctx)?;
-    let logs_wm = env.wm_dim() > 0;
+    // Rows stay on the training device (on the simulator's wgpu device they never cross to the
+    // host); only the reward and done flags are read back, for the episode statistics.
+    let (mut obs, mut privileged, mut wm) = env.current_tensors(ctx, &dev)?;
     let mut ep_return = vec![0.0f64; n];
     let mut finished: std::collections::VecDeque<f64> = Default::default();
     let mut losses = Losses::default();
+    let host = |t: &Tensor<2>| -> Result<Vec<f32>, EnvError> {
+        t.clone()
+            .into_data()
+            .try_to_vec::<f32>()
+            .map_err(|e| EnvError::Config(format!("reading a tensor: {e:?}")))
+    };
     for it in start..config.iterations {
-        let actions: Vec<f32> = if replay.len < config.min_fill && learner.sac.updates == 0 {
-            crate::envs::rng::uniform_actions(n * a, it as u32, config.seed, 0x5ac)
+        let actions = if replay.len < config.min_fill && learner.sac.updates == 0 {
+            rows(crate::envs::rng::uniform_actions(n * a, it as u32, config.seed, 0x5ac), a, &dev)
         } else {
-            learner.act(obs.clone(), o, true)
+            learner.act_tensor(obs.clone(), true)
         };
-        let r = env.step_rows(ctx, &actions)?;
+        let r = env.step_tensors(ctx, actions.clone(), &dev)?;
+        let rdone = host(&r.rdone)?;
+        let mut reward_sum = 0.0f64;
         for e in 0..n {
-            ep_return[e] += r.reward[e] as f64;
-            if r.terminated[e] != 0.0 || r.truncated[e] != 0.0 {
+            let (rew, term, trunc) = (rdone[3 * e] as f64, rdone[3 * e + 1], rdone[3 * e + 2]);
+            reward_sum += rew;
+            ep_return[e] += rew;
+            if term != 0.0 || trunc != 0.0 {
                 finished.push_back(ep_return[e]);
                 if finished.len() > 100 {
                     finished.pop_front();
@@ -245,29 +260,34 @@ pub fn train<E: BatchEnv>(
                 ep_return[e] = 0.0;
             }
         }
-        let mean_reward = r.reward.iter().map(|x| *x as f64).sum::<f64>() / n as f64;
+        let mean_reward = reward_sum / n as f64;
+        let reward = r.rdone.clone().narrow(1, 0, 1);
+        let terminated = r.rdone.clone().narrow(1, 1, 1);
         if let Some(log) = log.as_deref_mut() {
-            let mut f: Vec<&[f32]> = vec![&privileged];
-            if logs_wm {
-                f.push(&wm);
+            let mut f: Vec<Vec<f32>> = vec![host(&privileged)?];
+            if let Some(w) = &wm {
+                f.push(host(w)?);
             }
-            f.push(&actions);
-            f.push(&r.next_privileged);
-            if logs_wm {
-                f.push(&r.next_wm_state);
+            f.push(host(&actions)?);
+            f.push(host(&r.next_privileged)?);
+            if let Some(w) = &r.next_wm_state {
+                f.push(host(w)?);
             }
-            f.extend([&r.reward[..], &r.terminated, &r.truncated]);
-            log.push(n, &f)
+            f.push((0..n).map(|e| rdone[3 * e]).collect());
+            f.push((0..n).map(|e| rdone[3 * e + 1]).collect());
+            f.push((0..n).map(|e| rdone[3 * e + 2]).collect());
+            let refs: Vec<&[f32]> = f.iter().map(|v| v.as_slice()).collect();
+            log.push(n, &refs)
                 .map_err(|e| EnvError::Config(format!("--log-transitions {}: {e}", log.dir.display())))?;
         }
         let batch = vec![
-            rows(obs, o, &dev),
-            rows(privileged, p, &dev),
-            rows(actions, a, &dev),
-            rows(r.reward, 1, &dev),
-            rows(r.next_obs, o, &dev),
-            rows(r.next_privileged, p, &dev),
-            rows(r.terminated, 1, &dev),
+            obs,
+            privileged,
+            actions.detach(),
+            reward,
+            r.next_obs.clone(),
+            r.next_privileged.clone(),
+            terminated,
         ];
         if learner.normalize {
             learner.obs_norm.update(batch[0].clone());

@@ -88,3 +88,49 @@ fn burn_tensor_and_wgsl_kernel_exchange_buffers_on_device() {
     let e = max_err(&expect, &vals);
     assert!(e < 1e-5, "burn reading our kernel's output: max error {e}");
 }
+
+/// The device data path (`VecEnv::step_tensors` on burn's wgpu backend: buffer-to-buffer
+/// copies on the shared device) gives bitwise the rows of the host path (read back, uploaded to
+/// a CPU backend), auto-resets included.
+#[test]
+fn the_device_data_path_gives_the_host_paths_rows() {
+    use lift::envs::{BatchEnv, TaskConfig, VecEnv};
+    let ctx = crate::support::ctx().expect("adapter");
+    let gpu = ctx.burn_device().expect("burn shares the device");
+    let cpu = burn::tensor::Device::flex();
+    let config = TaskConfig::preset("t1-lowdim-sim-finetune").unwrap();
+    let n = 48;
+    let mut a = VecEnv::new(ctx, config.clone(), n).unwrap();
+    let mut b = VecEnv::new(ctx, config, n).unwrap();
+    a.reset(ctx, 5).unwrap();
+    b.reset(ctx, 5).unwrap();
+    let v = |t: &Tensor<2>| t.clone().into_data().try_to_vec::<f32>().unwrap();
+    let bits = |x: Vec<f32>| x.into_iter().map(f32::to_bits).collect::<Vec<_>>();
+    let (oa, pa, wa) = a.current_tensors(ctx, &gpu).unwrap();
+    let (ob, pb, wb) = b.current_tensors(ctx, &cpu).unwrap();
+    assert_eq!(bits(v(&oa)), bits(v(&ob)));
+    assert_eq!(bits(v(&pa)), bits(v(&pb)));
+    assert_eq!(bits(v(&wa.unwrap())), bits(v(&wb.unwrap())));
+    let mut ended = 0;
+    for t in 0..60 {
+        let act = lift::envs::rng::uniform_actions(n * 12, t, 9, 0);
+        let ta = Tensor::<2>::from_data(TensorData::new(act.clone(), [n, 12]), &gpu);
+        let tb = Tensor::<2>::from_data(TensorData::new(act, [n, 12]), &cpu);
+        let ra = a.step_tensors(ctx, ta, &gpu).unwrap();
+        let rb = b.step_tensors(ctx, tb, &cpu).unwrap();
+        for (what, x, y) in [
+            ("obs", &ra.obs, &rb.obs),
+            ("privileged", &ra.privileged, &rb.privileged),
+            ("next_obs", &ra.next_obs, &rb.next_obs),
+            ("next_privileged", &ra.next_privileged, &rb.next_privileged),
+            ("wm_state", ra.wm_state.as_ref().unwrap(), rb.wm_state.as_ref().unwrap()),
+            ("next_wm_state", ra.next_wm_state.as_ref().unwrap(), rb.next_wm_state.as_ref().unwrap()),
+            ("rdone", &ra.rdone, &rb.rdone),
+        ] {
+            assert_eq!(bits(v(x)), bits(v(y)), "step {t}: {what}");
+        }
+        let rd = v(&ra.rdone);
+        ended += (0..n).filter(|e| rd[3 * e + 1] != 0.0 || rd[3 * e + 2] != 0.0).count();
+    }
+    assert!(ended > 0, "no episode ended: the final rows went untested");
+}
