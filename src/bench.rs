@@ -159,3 +159,49 @@ pub fn env(
         |bench: String, seconds: f64| BenchReport::env_steps(ctx, bench, num_envs, steps, substeps, seconds);
     Ok((report(format!("env/{}", config.name), best_env), report(format!("sim/{}", config.robot), best_sim)))
 }
+
+/// The training loop's data path per control step on `num_envs` envs of `config`: actions in
+/// and every row out as tensors on a burn device (`BatchEnv::step_tensors`), forced to finish
+/// (a scalar of the rows is read back). Reports (seconds per step) for the host path (rows read
+/// back and uploaded to burn's CPU backend `flex`), for the device path (burn's wgpu backend on
+/// the simulator's device, buffer-to-buffer copies) when `device_path`, and for the bare env
+/// step with no rows moved.
+pub fn data_path(
+    ctx: &GpuContext,
+    config: &crate::envs::TaskConfig,
+    num_envs: usize,
+    steps: usize,
+    device_path: bool,
+) -> Result<Vec<(String, f64)>, crate::envs::EnvError> {
+    use crate::envs::{BatchEnv, VecEnv};
+    use burn::tensor::{Device, Tensor, TensorData};
+    let mut env = VecEnv::new(ctx, config.clone(), num_envs)?;
+    let nu = env.nu();
+    let actions = crate::envs::rng::uniform_actions(num_envs * nu, 0, 5, 0);
+    let mut devices = vec![("host (flex)".to_string(), Device::flex())];
+    if device_path {
+        devices.push(("device (wgpu)".to_string(), ctx.burn_device()?));
+    }
+    let mut out = Vec::new();
+    for (name, dev) in devices {
+        env.reset(ctx, 1)?;
+        let t = || Tensor::<2>::from_data(TensorData::new(actions.clone(), [num_envs, nu]), &dev);
+        let mut run = |k: usize| -> Result<f64, crate::envs::EnvError> {
+            let t0 = Instant::now();
+            for _ in 0..k {
+                let r = env.step_tensors(ctx, t(), &dev)?;
+                // Consume what a learner would: every row (sum forces the work, one scalar back).
+                let s = r.obs.sum() + r.privileged.sum() + r.next_obs.sum() + r.next_privileged.sum() + r.rdone.sum();
+                let _ = s.into_scalar::<f32>();
+            }
+            Ok(t0.elapsed().as_secs_f64() / k as f64)
+        };
+        run(3)?;
+        out.push((name, run(steps)?));
+    }
+    env.reset(ctx, 1)?;
+    env.write_actions(ctx, &actions)?;
+    let bare = time_steps(ctx, steps, &|k| env.step(ctx, k))? / steps as f64;
+    out.push(("bare env step".to_string(), bare));
+    Ok(out)
+}

@@ -295,13 +295,6 @@ struct Sensors {
     height: f32,
     quat: vec4<f32>,
     contact: vec2<f32>,
-    // world linear velocity of the IMU point
-    vworld: vec3<f32>,
-    // torso frame (Playground; the IMU's body for the low-dim tasks): rotation, world
-    // linear and angular velocity
-    torso_rot: mat3x3<f32>,
-    torso_v: vec3<f32>,
-    torso_w: vec3<f32>,
 }
 
 fn sensors() -> Sensors {
@@ -325,10 +318,6 @@ fn sensors() -> Sensors {
     s.quat = vec4<f32>(state[si(3u)], state[si(4u)], state[si(5u)], state[si(6u)]);
     let c = vec2<f32>(kin_touch[0], kin_touch[1]);
     s.contact = c;
-    s.vworld = kin_vel[FRAME_IMU];
-    s.torso_rot = kin_rot[FRAME_TORSO_SLOT];
-    s.torso_v = kin_vel[FRAME_TORSO_SLOT];
-    s.torso_w = kin_avel[FRAME_TORSO_SLOT];
     return s;
 }
 
@@ -713,17 +702,21 @@ fn reward_terms_pg(s: Sensors, done: bool, first: vec2<f32>, air: vec2<f32>, pea
     let cn = length(c);
     let sigma = tp.reward.x;
     let g1 = VARIANT == 3u;
+    // World velocity of the IMU point; the torso frame (G1's torso, T1's trunk).
+    let vworld = kin_vel[FRAME_IMU];
+    let torso_v = kin_vel[FRAME_TORSO_SLOT];
+    let torso_w = kin_avel[FRAME_TORSO_SLOT];
     let dv = c.xy - s.vb.xy;
     term(0u, exp(-dot(dv, dv) / sigma));
     term(1u, exp(-(c.z - s.gyro.z) * (c.z - s.gyro.z) / sigma));
     if (g1) {
-        term(2u, s.vworld.z * s.vworld.z + s.torso_v.z * s.torso_v.z);
-        term(3u, s.torso_w.x * s.torso_w.x + s.torso_w.y * s.torso_w.y);
+        term(2u, vworld.z * vworld.z + torso_v.z * torso_v.z);
+        term(3u, torso_w.x * torso_w.x + torso_w.y * torso_w.y);
     } else {
         term(2u, s.vb.z * s.vb.z);
         term(3u, s.gyro.x * s.gyro.x + s.gyro.y * s.gyro.y);
     }
-    let up = s.torso_rot[2];
+    let up = kin_rot[FRAME_TORSO_SLOT][2];
     if (tp.pg2.w > 0.5) {
         let d = up - tp.pg2.xyz;
         term(4u, dot(d, d));
@@ -778,7 +771,7 @@ fn reward_terms_pg(s: Sensors, done: bool, first: vec2<f32>, air: vec2<f32>, pea
     term(8u, energy);
     term(9u, dof_acc);
     term(10u, dof_vel);
-    term(11u, length(s.vworld.xy) * (s.contact.x + s.contact.y));
+    term(11u, length(vworld.xy) * (s.contact.x + s.contact.y));
     let pl = kin_pos[FRAME_LEFT_FOOT];
     let pr = kin_pos[FRAME_RIGHT_FOOT];
     let vl = kin_vel[FRAME_LEFT_FOOT];
@@ -798,7 +791,7 @@ fn reward_terms_pg(s: Sensors, done: bool, first: vec2<f32>, air: vec2<f32>, pea
     let zr = pr.z - foot_height_target(tget(T_PHASE + 1u), hmax);
     var fp = exp(-(zl * zl + zr * zr) / 0.01);
     if (g1) {
-        let moving = length(s.vworld.xy) > 0.1 || abs(s.wworld.z) > 0.1 || cn > 0.01;
+        let moving = length(vworld.xy) > 0.1 || abs(s.wworld.z) > 0.1 || cn > 0.01;
         fp *= select(0.0, 1.0, moving);
     }
     term(15u, fp);
@@ -832,7 +825,7 @@ fn terminated(s: Sensors) -> bool {
     var done = failed || s.rot[2].z < 0.0;
     if (VARIANT >= 2u) {
         // Playground: the torso up-vector, and the contact pairs that end an episode.
-        done = failed || s.torso_rot[2].z < 0.0 || sensor_contact_termination();
+        done = failed || kin_rot[FRAME_TORSO_SLOT][2].z < 0.0 || sensor_contact_termination();
     }
     if ((TASK_FLAGS & STRICT_TERMINATION) != 0u) {
         let h = s.height;

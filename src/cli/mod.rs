@@ -110,6 +110,19 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 3)]
         warmup: usize,
     },
+    /// The training loop's data path per env step: host rows (read back, uploaded to burn's
+    /// CPU backend) against device tensors (burn's wgpu backend on the simulator's device).
+    Datapath {
+        #[arg(long, default_value = "t1-lowdim-joystick")]
+        task: String,
+        #[arg(long, default_value_t = 1024)]
+        envs: usize,
+        #[arg(long, default_value_t = 50)]
+        steps: usize,
+        /// Skip the device path (e.g. where burn's wgpu backend is not wanted on the adapter).
+        #[arg(long)]
+        host_only: bool,
+    },
     /// Simulator env-steps/s and physics-steps/s for a robot at several env counts.
     Sim {
         /// Built-in robot or sidecar path.
@@ -236,6 +249,22 @@ pub fn run() -> Result<()> {
                 "actor_hidden": actor, "critic_hidden": critic, "batch": batch, "updates": updates,
                 "seconds_per_update": secs, "updates_per_second": 1.0 / secs,
             });
+            println!("{}", serde_json::to_string_pretty(&out)?);
+            Ok(())
+        }
+        Command::Bench(BenchCommand::Datapath { task, envs, steps, host_only }) => {
+            if envs == 0 || steps == 0 {
+                anyhow::bail!("--envs and --steps must be positive");
+            }
+            let ctx = context(&cli.adapter)?;
+            let config = lift::envs::TaskConfig::preset(&task)?;
+            let rows = lift::bench::data_path(&ctx, &config, envs, steps, !host_only)?;
+            let mut out = Vec::new();
+            for (path, secs) in rows {
+                eprintln!("{path:>16}: {:.2} ms per env step ({:.0} env-steps/s)", secs * 1e3, envs as f64 / secs);
+                out.push(serde_json::json!({ "bench": "data_path", "path": path, "task": task, "envs": envs,
+                    "adapter": ctx.summary.name, "seconds_per_step": secs, "env_steps_per_second": envs as f64 / secs }));
+            }
             println!("{}", serde_json::to_string_pretty(&out)?);
             Ok(())
         }
