@@ -191,7 +191,11 @@ pub fn data_path(
             for _ in 0..k {
                 let r = env.step_tensors(ctx, t(), &dev)?;
                 // Consume what a learner would: every row (sum forces the work, one scalar back).
-                let s = r.obs.sum() + r.privileged.sum() + r.next_obs.sum() + r.next_privileged.sum() + r.rdone.sum();
+                let s = r.obs.sum()
+                    + r.privileged.sum()
+                    + r.next_obs.sum()
+                    + r.next_privileged.sum()
+                    + r.rdone.sum();
                 let _ = s.into_scalar::<f32>();
             }
             Ok(t0.elapsed().as_secs_f64() / k as f64)

@@ -261,7 +261,11 @@ pub fn run() -> Result<()> {
             let rows = lift::bench::data_path(&ctx, &config, envs, steps, !host_only)?;
             let mut out = Vec::new();
             for (path, secs) in rows {
-                eprintln!("{path:>16}: {:.2} ms per env step ({:.0} env-steps/s)", secs * 1e3, envs as f64 / secs);
+                eprintln!(
+                    "{path:>16}: {:.2} ms per env step ({:.0} env-steps/s)",
+                    secs * 1e3,
+                    envs as f64 / secs
+                );
                 out.push(serde_json::json!({ "bench": "data_path", "path": path, "task": task, "envs": envs,
                     "adapter": ctx.summary.name, "seconds_per_step": secs, "env_steps_per_second": envs as f64 / secs }));
             }

@@ -69,6 +69,32 @@ fn tensors_of_rows(r: StepRows, dims: (usize, usize, usize), wm: usize, dev: &De
     }
 }
 
+/// The host path of `BatchEnv::current_tensors`: read back, upload to `dev`.
+fn host_current_tensors<E: BatchEnv + ?Sized>(
+    env: &E,
+    ctx: &GpuContext,
+    dev: &Device,
+) -> Result<(Tensor<2>, Tensor<2>, Option<Tensor<2>>), EnvError> {
+    let (o, p, _) = env.dims();
+    let (obs, privileged) = env.current(ctx)?;
+    let wm = env.wm_dim();
+    let wm_t = if wm > 0 { Some(host_tensor(env.current_wm(ctx)?, wm, dev)) } else { None };
+    Ok((host_tensor(obs, o, dev), host_tensor(privileged, p, dev), wm_t))
+}
+
+/// The host path of `BatchEnv::step_tensors`: actions to the host, `step_rows`, rows to `dev`.
+fn host_step_tensors<E: BatchEnv + ?Sized>(
+    env: &mut E,
+    ctx: &GpuContext,
+    actions: Tensor<2>,
+    dev: &Device,
+) -> Result<StepTensors, EnvError> {
+    let a: Vec<f32> =
+        actions.into_data().try_to_vec::<f32>().map_err(|e| EnvError::Config(format!("actions: {e:?}")))?;
+    let (dims, wm) = (env.dims(), env.wm_dim());
+    Ok(tensors_of_rows(env.step_rows(ctx, &a)?, dims, wm, dev))
+}
+
 pub trait BatchEnv {
     fn num_envs(&self) -> usize;
     /// (actor observation, privileged observation, action) sizes.
@@ -92,11 +118,7 @@ pub trait BatchEnv {
         ctx: &GpuContext,
         dev: &Device,
     ) -> Result<(Tensor<2>, Tensor<2>, Option<Tensor<2>>), EnvError> {
-        let (o, p, _) = self.dims();
-        let (obs, privileged) = self.current(ctx)?;
-        let wm = self.wm_dim();
-        let wm_t = if wm > 0 { Some(host_tensor(self.current_wm(ctx)?, wm, dev)) } else { None };
-        Ok((host_tensor(obs, o, dev), host_tensor(privileged, p, dev), wm_t))
+        host_current_tensors(self, ctx, dev)
     }
     /// One control step with `actions` ([N][A] on `dev`), everything it wrote as tensors on
     /// `dev`. The default goes through the host (`step_rows`).
@@ -106,11 +128,7 @@ pub trait BatchEnv {
         actions: Tensor<2>,
         dev: &Device,
     ) -> Result<StepTensors, EnvError> {
-        let a: Vec<f32> =
-            actions.into_data().try_to_vec::<f32>().map_err(|e| EnvError::Config(format!("{e:?}")))?;
-        let dims = self.dims();
-        let wm = self.wm_dim();
-        Ok(tensors_of_rows(self.step_rows(ctx, &a)?, dims, wm, dev))
+        host_step_tensors(self, ctx, actions, dev)
     }
     /// Velocity-tracking errors of each env's reached state, from its privileged row:
     /// (‖c_xy − v_xy‖ in m/s, |c_ω − ω_z| in rad/s). None for tasks without a velocity command.
@@ -213,14 +231,7 @@ impl BatchEnv for VecEnv {
         dev: &Device,
     ) -> Result<(Tensor<2>, Tensor<2>, Option<Tensor<2>>), EnvError> {
         if !on_sim_device(dev) {
-            let (o, p, _) = self.dims();
-            let (obs, privileged) = self.current(ctx)?;
-            let wm = (self.wm_dim > 0).then(|| self.current_wm(ctx)).transpose()?;
-            return Ok((
-                host_tensor(obs, o, dev),
-                host_tensor(privileged, p, dev),
-                wm.map(|w| host_tensor(w, self.wm_dim, dev)),
-            ));
+            return host_current_tensors(self, ctx, dev);
         }
         let cur = Tensor::<2>::empty([self.num_envs, self.row], dev);
         copy_into(ctx, &cur, |enc, dst| {
@@ -241,10 +252,7 @@ impl BatchEnv for VecEnv {
         dev: &Device,
     ) -> Result<StepTensors, EnvError> {
         if !on_sim_device(dev) {
-            let a: Vec<f32> =
-                actions.into_data().try_to_vec::<f32>().map_err(|e| EnvError::Config(format!("{e:?}")))?;
-            let (dims, wm) = (self.dims(), self.wm_dim);
-            return Ok(tensors_of_rows(self.step_rows(ctx, &a)?, dims, wm, dev));
+            return host_step_tensors(self, ctx, actions, dev);
         }
         let (n, row) = (self.num_envs, self.row);
         if actions.dims() != [n, self.nu()] {

@@ -221,19 +221,8 @@ pub fn evaluate(
             o.extend(qd.iter().map(|x| 0.1 * x));
             o.extend(&s.last_action);
             let mut p = o.clone();
-            p.extend(gyro.to_array());
-            p.extend(acc.to_array());
-            p.extend(gb.to_array());
-            p.extend(vb.to_array());
-            p.extend(w_world.to_array());
-            p.extend(&dq);
-            p.extend(&qd);
-            p.push(h);
-            p.extend(&s.tau);
-            p.extend(contact);
-            p.extend(vl.to_array());
-            p.extend(vr.to_array());
-            p.extend(air);
+            let r = Readings { gyro, acc, gb, vb, w_world, h, contact, vl, vr, air };
+            r.extend_privileged(&mut p, &dq, &qd, &s.tau);
             (o, p, Vec::new())
         }
         _ => {
@@ -260,6 +249,38 @@ pub fn evaluate(
         }
     };
     TaskOutput { obs, privileged, wm_state, terms: t, reward, terminated, truncated }
+}
+
+/// The sensor readings of the privileged rows' common tail.
+struct Readings {
+    gyro: DVec3,
+    acc: DVec3,
+    gb: DVec3,
+    vb: DVec3,
+    w_world: DVec3,
+    h: f64,
+    contact: [f64; 2],
+    vl: DVec3,
+    vr: DVec3,
+    air: [f64; 2],
+}
+
+impl Readings {
+    /// gyro, accelerometer, gravity, velocimeter, world ω, q − q0, q̇, height, τ, contacts, foot
+    /// velocities, air times: the block after the actor row in the joystick layouts.
+    fn extend_privileged(&self, p: &mut Vec<f64>, dq: &[f64], qd: &[f64], tau: &[f64]) {
+        for v in [self.gyro, self.acc, self.gb, self.vb, self.w_world] {
+            p.extend(v.to_array());
+        }
+        p.extend(dq);
+        p.extend(qd);
+        p.push(self.h);
+        p.extend(tau);
+        p.extend(self.contact);
+        p.extend(self.vl.to_array());
+        p.extend(self.vr.to_array());
+        p.extend(self.air);
+    }
 }
 
 fn default_pose(config: &TaskConfig, model: &RobotModel) -> Vec<f64> {
@@ -530,18 +551,7 @@ fn evaluate_playground(
     o.extend(&s.last_action);
     o.extend([s.phase[0].cos(), s.phase[1].cos(), s.phase[0].sin(), s.phase[1].sin()]);
     let mut p = o.clone();
-    p.extend(gyro.to_array());
-    p.extend(acc.to_array());
-    p.extend(gb.to_array());
-    p.extend(vb.to_array());
-    p.extend(w_world.to_array());
-    p.extend(&dq);
-    p.extend(&qd);
-    p.push(h);
-    p.extend(&s.tau);
-    p.extend(contact);
-    p.extend(vl.to_array());
-    p.extend(vr.to_array());
-    p.extend(air);
+    let r = Readings { gyro, acc, gb, vb, w_world, h, contact, vl, vr, air };
+    r.extend_privileged(&mut p, &dq, &qd, &s.tau);
     TaskOutput { obs: o, privileged: p, wm_state: Vec::new(), terms: t, reward, terminated, truncated }
 }
