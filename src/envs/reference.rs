@@ -7,8 +7,9 @@ use std::f64::consts::PI;
 
 use glam::{DMat3, DVec3};
 
+use crate::robot::Frame;
 use crate::robot::RobotModel;
-use crate::robot::dynamics::forward_kinematics;
+use crate::robot::dynamics::{Kinematics, forward_kinematics};
 use crate::sim::Terrain;
 
 use super::task::{GeomShape, TaskConfig, Termination, Variant};
@@ -106,18 +107,7 @@ pub fn evaluate(
     let kin = forward_kinematics(model, &s.q, Some(&s.v));
     let site = |name: &str| model.frame(name).expect("site");
     let (imu, lf, rf) = (site("imu"), site("left_foot"), site("right_foot"));
-    let r = kin.world_from_body[imu.body].rot;
-    let rt = r.transpose();
-    let off = imu.pose.trans;
-    let w_body = kin.body_velocity[imu.body].ang;
-    let gb = rt * DVec3::new(0.0, 0.0, -1.0);
-    let gyro = w_body;
-    let vb = rt * kin.point_velocity(imu.body, off);
-    let w_world = r * w_body;
-    let a0 = DVec3::new(s.qacc[0], s.qacc[1], s.qacc[2]);
-    let alpha = DVec3::new(s.qacc[3], s.qacc[4], s.qacc[5]);
-    let a_imu = a0 + r * (alpha.cross(off) + w_body.cross(w_body.cross(off)));
-    let acc = rt * (a_imu - DVec3::new(0.0, 0.0, -9.81));
+    let Imu { r, gb, gyro, vb, w_world, acc, .. } = imu_readings(&kin, imu, &s.qacc);
     let h = s.q[2];
     let quat = [s.q[3], s.q[4], s.q[5], s.q[6]];
     let mut contact = [0.0f64; 2];
@@ -128,15 +118,8 @@ pub fn evaluate(
             contact[if c.body == lf.body { 0 } else { 1 }] = 1.0;
         }
     }
-    let foot = |f: &crate::robot::Frame| {
-        (
-            kin.point_position(f.body, f.pose.trans),
-            kin.world_from_body[f.body].rot,
-            kin.point_velocity(f.body, f.pose.trans),
-        )
-    };
-    let (pl, rl, vl) = foot(lf);
-    let (pr, rr, vr) = foot(rf);
+    let (pl, rl, vl) = site_state(&kin, lf);
+    let (pr, rr, vr) = site_state(&kin, rf);
     let nu = model.nu();
     let joint = |k: usize| {
         let b = &model.bodies[model.actuated[k]];
@@ -249,6 +232,48 @@ pub fn evaluate(
         }
     };
     TaskOutput { obs, privileged, wm_state, terms: t, reward, terminated, truncated }
+}
+
+/// The IMU site's sensors: rotation (world ← IMU body), gravity in the IMU frame, gyro, world
+/// and IMU-frame velocity of the site, world angular velocity, accelerometer (includes −g).
+struct Imu {
+    r: DMat3,
+    gb: DVec3,
+    gyro: DVec3,
+    v_world: DVec3,
+    vb: DVec3,
+    w_world: DVec3,
+    acc: DVec3,
+}
+
+/// The IMU on the floating root: the accelerometer uses the base accelerations `qacc[0..6]`.
+fn imu_readings(kin: &Kinematics, imu: &Frame, qacc: &[f64]) -> Imu {
+    let r = kin.world_from_body[imu.body].rot;
+    let rt = r.transpose();
+    let off = imu.pose.trans;
+    let w_body = kin.body_velocity[imu.body].ang;
+    let v_world = kin.point_velocity(imu.body, off);
+    let a0 = DVec3::new(qacc[0], qacc[1], qacc[2]);
+    let alpha = DVec3::new(qacc[3], qacc[4], qacc[5]);
+    let a_imu = a0 + r * (alpha.cross(off) + w_body.cross(w_body.cross(off)));
+    Imu {
+        r,
+        gb: rt * DVec3::new(0.0, 0.0, -1.0),
+        gyro: w_body,
+        v_world,
+        vb: rt * v_world,
+        w_world: r * w_body,
+        acc: rt * (a_imu - DVec3::new(0.0, 0.0, -9.81)),
+    }
+}
+
+/// World position, body rotation and world velocity of a site.
+fn site_state(kin: &Kinematics, f: &Frame) -> (DVec3, DMat3, DVec3) {
+    (
+        kin.point_position(f.body, f.pose.trans),
+        kin.world_from_body[f.body].rot,
+        kin.point_velocity(f.body, f.pose.trans),
+    )
 }
 
 /// The sensor readings of the privileged rows' common tail.
@@ -377,19 +402,7 @@ fn evaluate_playground(
     let site = |name: &str| model.frame(name).expect("site");
     let (imu, torso, lf, rf) =
         (site(&pg.imu_site), site(&pg.torso_site), site("left_foot"), site("right_foot"));
-    let r = kin.world_from_body[imu.body].rot;
-    let rt = r.transpose();
-    let off = imu.pose.trans;
-    let w_body = kin.body_velocity[imu.body].ang;
-    let gb = rt * DVec3::new(0.0, 0.0, -1.0);
-    let gyro = w_body;
-    let v_world = kin.point_velocity(imu.body, off);
-    let vb = rt * v_world;
-    let w_world = r * w_body;
-    let a0 = DVec3::new(s.qacc[0], s.qacc[1], s.qacc[2]);
-    let alpha = DVec3::new(s.qacc[3], s.qacc[4], s.qacc[5]);
-    let acc =
-        rt * (a0 + r * (alpha.cross(off) + w_body.cross(w_body.cross(off))) - DVec3::new(0.0, 0.0, -9.81));
+    let Imu { r, gb, gyro, v_world, vb, w_world, acc } = imu_readings(&kin, imu, &s.qacc);
     let rot_t = kin.world_from_body[torso.body].rot;
     let torso_v = kin.point_velocity(torso.body, torso.pose.trans);
     let torso_w = rot_t * kin.body_velocity[torso.body].ang;
@@ -407,15 +420,8 @@ fn evaluate_playground(
             force[side] += DVec3::from_array(*f);
         }
     }
-    let foot = |f: &crate::robot::Frame| {
-        (
-            kin.point_position(f.body, f.pose.trans),
-            kin.world_from_body[f.body].rot,
-            kin.point_velocity(f.body, f.pose.trans),
-        )
-    };
-    let (pl, rl, vl) = foot(lf);
-    let (pr, rr, vr) = foot(rf);
+    let (pl, rl, vl) = site_state(&kin, lf);
+    let (pr, rr, vr) = site_state(&kin, rf);
     // Sensor geoms in world coordinates.
     let overlap = |a: &str, b: &str| {
         let world = |name: &str| {
