@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """MuJoCo C baseline for `lift bench sim`: steps the same mesh-free model (our URDF + sidecar,
-feet-only contact spheres against a plane) with the same dt and MuJoCo Playground's solver
+feet-only contact spheres against a plane) with the same sim_dt and MuJoCo Playground's solver
 settings (Newton, 3 iterations, 5 line-search iterations, Euler, pyramidal cone, friction 0.6),
 PD position actuators at the sidecar gains, holding the first keyframe.
 

@@ -28,18 +28,18 @@ fn quat_normalize(q: vec4<f32>) -> vec4<f32> {
     return vec4<f32>(1.0, 0.0, 0.0, 0.0);
 }
 
-// q <- normalize(q * exp(omega_body * dt / 2)): integrate a body-frame angular velocity over dt
+// q <- normalize(q * exp(omega_body * sim_dt / 2)): integrate a body-frame angular velocity over sim_dt
 // with the exact exponential map (MuJoCo's free-joint convention: angular velocity in the body
 // frame, applied on the right).
-fn quat_integrate_body(q: vec4<f32>, omega_body: vec3<f32>, dt: f32) -> vec4<f32> {
+fn quat_integrate_body(q: vec4<f32>, omega_body: vec3<f32>, sim_dt: f32) -> vec4<f32> {
     let w = length(omega_body);
-    let half = 0.5 * w * dt;
+    let half = 0.5 * w * sim_dt;
     var dq = vec4<f32>(1.0, 0.0, 0.0, 0.0);
     if (w > 1e-12) {
         dq = vec4<f32>(cos(half), (sin(half) / w) * omega_body);
     } else {
         // Second-order series of the same map for tiny rates (avoids 0/0).
-        dq = vec4<f32>(1.0 - 0.125 * dot(omega_body, omega_body) * dt * dt, 0.5 * dt * omega_body);
+        dq = vec4<f32>(1.0 - 0.125 * dot(omega_body, omega_body) * sim_dt * sim_dt, 0.5 * sim_dt * omega_body);
     }
     return quat_normalize(quat_mul(q, dq));
 }

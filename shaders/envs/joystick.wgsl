@@ -47,7 +47,7 @@ struct TaskParams {
     hf_nx: u32,
     hf_ny: u32,
     hf_cell: f32,
-    dt: f32,
+    ctrl_dt: f32,
     resample_steps: u32,
     _pad0: u32,
     _pad1: u32,
@@ -961,7 +961,7 @@ fn reset_env() {
         tset(T_PHASE + 1u, 0.0);
     }
     tset(T_FREQ, f);
-    tset_u(T_PUSH_INTERVAL, max(1u, u32(round(uni(ug.y, tp.push.x, tp.push.y) / tp.dt))));
+    tset_u(T_PUSH_INTERVAL, max(1u, u32(round(uni(ug.y, tp.push.x, tp.push.y) / tp.ctrl_dt))));
     tset(T_AIR, 0.0);
     tset(T_AIR + 1u, 0.0);
     for (var k = 0u; k < NU; k++) {
@@ -1030,12 +1030,12 @@ fn post_step(@builtin(global_invocation_id) gid: vec3<u32>) {
         if (phase == 0u) {
             // Air time accumulates before the observation, then clears on contact.
             let air0 = vec2<f32>(tget(T_AIR), tget(T_AIR + 1u));
-            air = air0 + vec2<f32>(tp.dt);
+            air = air0 + vec2<f32>(tp.ctrl_dt);
             tset(T_AIR, air.x);
             tset(T_AIR + 1u, air.y);
             if (VARIANT == 1u) {
                 // Booster-Gym clock, advanced before the observation and reward.
-                tset(T_PHASE, (tget(T_PHASE) + tget(T_FREQ) * tp.dt) % 1.0);
+                tset(T_PHASE, (tget(T_PHASE) + tget(T_FREQ) * tp.ctrl_dt) % 1.0);
             }
             let term = terminated(s);
             var reward = 0.0;
@@ -1049,12 +1049,12 @@ fn post_step(@builtin(global_invocation_id) gid: vec3<u32>) {
                 tset(T_SWING_PEAK + 1u, peak.y * (1.0 - s.contact.y));
                 tset(T_LAST_CONTACT, s.contact.x);
                 tset(T_LAST_CONTACT + 1u, s.contact.y);
-                reward = reward_terms_pg(s, term, first, air, peak) * tp.dt;
+                reward = reward_terms_pg(s, term, first, air, peak) * tp.ctrl_dt;
                 if (tp.pg1.w >= 0.0) {
                     reward = clamp(reward, 0.0, tp.pg1.w);
                 }
             } else {
-                reward = clamp(reward_terms(s) * tp.dt, 0.0, 1e4);
+                reward = clamp(reward_terms(s) * tp.ctrl_dt, 0.0, 1e4);
             }
             step = tget_u(T_STEP) + 1u;
             let trunc = !term && step >= tp.episode_length;
@@ -1084,7 +1084,7 @@ fn post_step(@builtin(global_invocation_id) gid: vec3<u32>) {
                     tset(T_LAST_ACT + k, action(k));
                 }
                 let f = tget(T_FREQ);
-                var ph = vec2<f32>(wrap(tget(T_PHASE) + 2.0 * PI * f * tp.dt), wrap(tget(T_PHASE + 1u) + 2.0 * PI * f * tp.dt));
+                var ph = vec2<f32>(wrap(tget(T_PHASE) + 2.0 * PI * f * tp.ctrl_dt), wrap(tget(T_PHASE + 1u) + 2.0 * PI * f * tp.ctrl_dt));
                 let freeze = VARIANT == 0u || tp.pg3.y > 0.5;
                 if (freeze && length(command()) <= 0.01) {
                     ph = vec2<f32>(PI, PI);

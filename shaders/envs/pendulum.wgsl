@@ -1,5 +1,5 @@
 // Batched pendulum swing-up with Gymnasium Pendulum-v1's dynamics and reward (g = 10, m = 1,
-// l = 1, dt = 0.05, |θ̇| ≤ 8, |u| ≤ 2, 200-step episodes, truncation only). A learning check
+// l = 1, ctrl_dt = 0.05, |θ̇| ≤ 8, |u| ≤ 2, 200-step episodes, truncation only). A learning check
 // for the RL stack, laid out like the humanoid tasks. One invocation per env.
 // Bindings (group 0):
 //   0 pp      uniform PendulumParams
@@ -15,7 +15,7 @@ struct PendulumParams {
     seed: u32,
     episode_length: u32,
     force_reset: u32,
-    dt: f32,
+    ctrl_dt: f32,
     gravity: f32,
     mass: f32,
     length: f32,
@@ -71,8 +71,8 @@ fn step(@builtin(global_invocation_id) gid: vec3<u32>) {
         let cost = angle_normalize(th) * angle_normalize(th) + 0.1 * thd * thd + 0.001 * u * u;
         let g = pp.gravity;
         let l = pp.length;
-        thd = clamp(thd + (3.0 * g / (2.0 * l) * sin(th) + 3.0 / (pp.mass * l * l) * u) * pp.dt, -pp.max_speed, pp.max_speed);
-        th = th + thd * pp.dt;
+        thd = clamp(thd + (3.0 * g / (2.0 * l) * sin(th) + 3.0 / (pp.mass * l * l) * u) * pp.ctrl_dt, -pp.max_speed, pp.max_speed);
+        th = th + thd * pp.ctrl_dt;
         let step = bitcast<u32>(state[slot(2u, e)]) + 1u;
         done = step >= pp.episode_length;
         rdone[e * 3u] = -cost;

@@ -1,7 +1,7 @@
-// IntegrateQuat: batched body-frame quaternion integration, q_i <- normalize(q_i * exp(w_i dt/2)),
+// IntegrateQuat: batched body-frame quaternion integration, q_i <- normalize(q_i * exp(w_i sim_dt/2)),
 // repeated `steps` times per dispatch.
 // Bindings (group 0):
-//   0 params  : uniform IntegrateQuatParams (count, steps, dt)
+//   0 params  : uniform IntegrateQuatParams (count, steps, sim_dt)
 //   1 omegas  : storage read       array<vec4<f32>>  body-frame angular velocity (xyz, w unused)
 //   2 quats   : storage read_write array<vec4<f32>>  quaternions (w, x, y, z), updated in place
 // Invocation i handles element i; invocations with i >= count do nothing.
@@ -10,7 +10,7 @@
 struct IntegrateQuatParams {
     count: u32,
     steps: u32,
-    dt: f32,
+    sim_dt: f32,
     _pad: u32,
 }
 
@@ -29,7 +29,7 @@ fn integrate_quat(@builtin(global_invocation_id) gid: vec3<u32>) {
     let w = omegas[i].xyz;
     var q = quats[i];
     for (var s = 0u; s < params.steps; s = s + 1u) {
-        q = quat_integrate_body(q, w, params.dt);
+        q = quat_integrate_body(q, w, params.sim_dt);
     }
     quats[i] = q;
 }

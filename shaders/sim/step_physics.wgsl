@@ -1,4 +1,4 @@
-// StepPhysics: advance every env by `params.substeps` physics steps of `dt` (one control step)
+// StepPhysics: advance every env by `params.substeps` physics steps of `sim_dt` (one control step)
 // in one dispatch; the env's state stays in registers between substeps. Invocation `env`
 // simulates env `env`: forward kinematics, RNEA bias, CRBA + tree-sparse LTDL, PD actuation
 // with implicit joint damping and smooth friction loss, and a velocity-level soft-constraint
@@ -34,7 +34,7 @@ struct SimParams {
     solver_iterations: u32,
     terrain_kind: u32,
     gravity: vec4<f32>,
-    dt: f32,
+    sim_dt: f32,
     timeconst: f32,
     dampratio: f32,
     impedance: f32,

@@ -97,11 +97,11 @@ pub fn evaluate(
     config: &TaskConfig,
     model: &RobotModel,
     terrain: &Terrain,
-    dt: f64,
+    ctrl_dt: f64,
     s: &TaskInput,
 ) -> TaskOutput {
     if config.variant.is_playground() {
-        return evaluate_playground(config, model, terrain, dt, s);
+        return evaluate_playground(config, model, terrain, ctrl_dt, s);
     }
     let default_q = default_pose(config, model);
     let kin = forward_kinematics(model, &s.q, Some(&s.v));
@@ -127,9 +127,9 @@ pub fn evaluate(
     };
     let c = s.command;
     let moving = if (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt() > 0.01 { 1.0 } else { 0.0 };
-    let air = [s.air_time[0] + dt, s.air_time[1] + dt];
+    let air = [s.air_time[0] + ctrl_dt, s.air_time[1] + ctrl_dt];
     let p_gait =
-        if config.variant == Variant::SimFinetune { (s.phase[0] + s.frequency * dt) % 1.0 } else { 0.0 };
+        if config.variant == Variant::SimFinetune { (s.phase[0] + s.frequency * ctrl_dt) % 1.0 } else { 0.0 };
 
     // Reward terms.
     let sigma = config.tracking_sigma;
@@ -184,7 +184,7 @@ pub fn evaluate(
     t[22] = (config.foot_distance_min - d).clamp(0.0, 0.1);
     let scales = config.scale_vector().expect("valid scales");
     let total: f64 = t.iter().zip(&scales).map(|(x, w)| x * *w as f64).sum();
-    let reward = (total * dt).clamp(0.0, 1e4);
+    let reward = (total * ctrl_dt).clamp(0.0, 1e4);
 
     // Termination.
     let terminated = s.failed || up.z < 0.0 || !strict_healthy(config, model, s, &r, vb, gyro);
@@ -392,7 +392,7 @@ fn evaluate_playground(
     config: &TaskConfig,
     model: &RobotModel,
     terrain: &Terrain,
-    dt: f64,
+    ctrl_dt: f64,
     s: &TaskInput,
 ) -> TaskOutput {
     let pg = config.playground().expect("playground settings");
@@ -452,7 +452,7 @@ fn evaluate_playground(
     let c = s.command;
     let cn = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
     let air0 = s.air_time;
-    let air = [air0[0] + dt, air0[1] + dt];
+    let air = [air0[0] + ctrl_dt, air0[1] + ctrl_dt];
     let first: Vec<f64> = (0..2)
         .map(|i| if air0[i] > 0.0 && (contact[i] > 0.0 || s.last_contact[i] > 0.0) { 1.0 } else { 0.0 })
         .collect();
@@ -539,7 +539,7 @@ fn evaluate_playground(
     let d = (yb.cos() * (pl.y - pr.y) - yb.sin() * (pl.x - pr.x)).abs();
     t[25] = (config.foot_distance_min - d).clamp(0.0, 0.1);
     let scales = config.scale_vector().expect("valid scales");
-    let total: f64 = t.iter().zip(&scales).map(|(x, w)| x * *w as f64).sum::<f64>() * dt;
+    let total: f64 = t.iter().zip(&scales).map(|(x, w)| x * *w as f64).sum::<f64>() * ctrl_dt;
     let reward = match pg.reward_clip {
         Some(hi) => total.clamp(0.0, hi),
         None => total,

@@ -223,12 +223,12 @@ pub fn quat_to_wxyz(q: DQuat) -> [f64; 4] {
     [q.w, q.x, q.y, q.z]
 }
 
-/// `q ← normalize(q ⊗ exp(ω dt / 2))`: integrate a body-frame angular velocity with the exact
+/// `q ← normalize(q ⊗ exp(ω sim_dt / 2))`: integrate a body-frame angular velocity with the exact
 /// exponential map (MuJoCo's free-joint convention). `q` is `[w, x, y, z]`.
-pub fn quat_integrate_body(q: [f64; 4], omega_body: DVec3, dt: f64) -> [f64; 4] {
+pub fn quat_integrate_body(q: [f64; 4], omega_body: DVec3, sim_dt: f64) -> [f64; 4] {
     let w = omega_body.length();
     let dq = if w > 1e-300 {
-        let half = 0.5 * w * dt;
+        let half = 0.5 * w * sim_dt;
         let axis = omega_body / w;
         DQuat::from_xyzw(axis.x * half.sin(), axis.y * half.sin(), axis.z * half.sin(), half.cos())
     } else {

@@ -189,7 +189,7 @@ impl Gen<'_> {
     fn prelude(&mut self) {
         let t = self.t;
         self.line("let n = params.num_envs;");
-        self.line("let dt = params.dt;");
+        self.line("let sim_dt = params.sim_dt;");
         self.load_state("var");
         for b in 0..t.nb() {
             let added = if b == 0 { " + ep(P_ADDED_MASS)" } else { "" };
@@ -228,7 +228,7 @@ impl Gen<'_> {
         }
         self.line("let g = params.gravity.xyz;");
         self.line("let imp = params.impedance;");
-        self.line("let tc = max(params.timeconst, 2.0 * dt);");
+        self.line("let tc = max(params.timeconst, 2.0 * sim_dt);");
         self.line("let kb = 2.0 / (imp * tc);");
         self.line("let kk = 1.0 / (imp * tc * tc * params.dampratio * params.dampratio);");
         self.line("let regn = (1.0 - imp) / imp;");
@@ -450,7 +450,7 @@ impl Gen<'_> {
         for (k, &(b, _)) in t.actuated.iter().enumerate() {
             let d = t.v_index[b];
             self.line(format!("let dc{k} = dmp{k} + fls{k} / (abs(v{d}) + FRICTION_VEL);"));
-            self.line(format!("M{d}_{d} += arm{k} + dt * dc{k};"));
+            self.line(format!("M{d}_{d} += arm{k} + sim_dt * dc{k};"));
         }
         self.factor();
         // Smooth forces: PD clamped to the torque limit, implicit passive forces, minus bias.
@@ -465,7 +465,7 @@ impl Gen<'_> {
         }
         self.solve("a", &all, &|i| force[i].clone(), true);
         for i in 0..nv {
-            self.line(format!("let vs{i} = v{i} + dt * xa_{i};"));
+            self.line(format!("let vs{i} = v{i} + sim_dt * xa_{i};"));
         }
 
         // Solver rows. Inactive rows are masked to zero (mask{r} = 0), which leaves their
@@ -511,9 +511,9 @@ impl Gen<'_> {
                 let vrel: Vec<String> = support.iter().map(|d| format!("J{r}_{d} * v{d}")).collect();
                 self.line(format!("let vr{r} = {};", vrel.join(" + ")));
                 if k == 0 {
-                    self.line(format!("let tg{r} = vr{r} + dt * (-kb * vr{r} - kk * mk{c} * dist{c});"));
+                    self.line(format!("let tg{r} = vr{r} + sim_dt * (-kb * vr{r} - kk * mk{c} * dist{c});"));
                 } else {
-                    self.line(format!("let tg{r} = vr{r} + dt * (-kb * vr{r});"));
+                    self.line(format!("let tg{r} = vr{r} + sim_dt * (-kb * vr{r});"));
                 }
                 self.line(format!("var l{r} = mk{c} * lam{c}_{k};"));
                 rows.push(Row { support: support.clone() });
@@ -537,7 +537,7 @@ impl Gen<'_> {
                 self.line(format!("let J{r}_{j} = {e};"));
             }
             self.line(format!("let vr{r} = sg{k} * v{d};"));
-            self.line(format!("let tg{r} = vr{r} + dt * (-kb * vr{r} - kk * mask{r} * ld{k});"));
+            self.line(format!("let tg{r} = vr{r} + sim_dt * (-kb * vr{r} - kk * mask{r} * ld{k});"));
             self.line(format!("var l{r} = 0.0;"));
             rows.push(Row { support });
         }
@@ -612,25 +612,25 @@ impl Gen<'_> {
         self.solve("c", &all, &|i| jtl[i].clone(), true);
         for i in 0..nv {
             self.line(format!("v{i} = vs{i} + xc_{i};"));
-            self.line(format!("qa{i} = (v{i} - vp{i}) / dt;"));
+            self.line(format!("qa{i} = (v{i} - vp{i}) / sim_dt;"));
         }
         for c in 0..nc {
             let (r0, r1, r2) = (3 * c, 3 * c + 1, 3 * c + 2);
             self.line(format!("lam{c}_0 = l{r0};"));
             self.line(format!("lam{c}_1 = l{r1};"));
             self.line(format!("lam{c}_2 = l{r2};"));
-            self.line(format!("cf{c} = (n{c} * l{r0} + t1{c} * l{r1} + t2{c} * l{r2}) / dt;"));
+            self.line(format!("cf{c} = (n{c} * l{r0} + t1{c} * l{r1} + t2{c} * l{r2}) / sim_dt;"));
         }
         // Semi-implicit Euler with the constrained velocity.
         for b in 0..t.nb() {
             let (qi, vi) = (t.q_index[b], t.v_index[b]);
             if t.kind[b] == Kind::Free {
                 for k in 0..3 {
-                    self.line(format!("q{} += dt * v{};", qi + k, vi + k));
+                    self.line(format!("q{} += sim_dt * v{};", qi + k, vi + k));
                 }
                 self.open("{");
                 self.line(format!(
-                    "let qn = quat_integrate_body(vec4<f32>(q{}, q{}, q{}, q{}), vec3<f32>(v{}, v{}, v{}), dt);",
+                    "let qn = quat_integrate_body(vec4<f32>(q{}, q{}, q{}, q{}), vec3<f32>(v{}, v{}, v{}), sim_dt);",
                     qi + 3,
                     qi + 4,
                     qi + 5,
@@ -644,7 +644,7 @@ impl Gen<'_> {
                 }
                 self.close();
             } else {
-                self.line(format!("q{qi} += dt * v{vi};"));
+                self.line(format!("q{qi} += sim_dt * v{vi};"));
             }
         }
         let mut checks: Vec<String> = (0..t.nq).map(|i| format!("finite_below(q{i}, 1e6)")).collect();

@@ -7,14 +7,14 @@ use serde::{Deserialize, Serialize};
 #[serde(deny_unknown_fields, default)]
 pub struct SimConfig {
     /// Physics time step (s) (default: 0.002).
-    pub dt: f64,
-    /// Physics steps per control step (default: 10, i.e. ctrl_dt = 0.02 s).
+    pub sim_dt: f64,
+    /// Physics steps per control step (default: 10, i.e. ctrl_dt = 0.02 s; see `ctrl_dt`).
     pub substeps: u32,
     /// World gravity (m/s²) (default: (0, 0, −9.81)).
     pub gravity: [f64; 3],
     /// Projected Gauss–Seidel sweeps per physics step (default: 10).
     pub solver_iterations: u32,
-    /// Constraint time constant (s), MuJoCo `solref[0]` (default: 0.02; at least 2·dt is used).
+    /// Constraint time constant (s), MuJoCo `solref[0]` (default: 0.02; at least 2·sim_dt is used).
     pub timeconst: f64,
     /// Constraint damping ratio, MuJoCo `solref[1]` (default: 1.0).
     pub dampratio: f64,
@@ -32,7 +32,7 @@ pub struct SimConfig {
 impl Default for SimConfig {
     fn default() -> Self {
         Self {
-            dt: 0.002,
+            sim_dt: 0.002,
             substeps: 10,
             gravity: [0.0, 0.0, -9.81],
             solver_iterations: 10,
@@ -49,7 +49,7 @@ impl Default for SimConfig {
 impl SimConfig {
     /// Control period (s).
     pub fn ctrl_dt(&self) -> f64 {
-        self.dt * self.substeps as f64
+        self.sim_dt * self.substeps as f64
     }
 
     /// Reject settings the solver cannot use, naming the field.
@@ -57,7 +57,7 @@ impl SimConfig {
         let pos = |name: &str, x: f64| {
             if x.is_finite() && x > 0.0 { Ok(()) } else { Err(format!("sim.{name} must be > 0, got {x}")) }
         };
-        pos("dt", self.dt)?;
+        pos("sim_dt", self.sim_dt)?;
         pos("timeconst", self.timeconst)?;
         pos("dampratio", self.dampratio)?;
         pos("max_speed", self.max_speed)?;
@@ -81,7 +81,7 @@ impl SimConfig {
 
     /// The solver's reference-acceleration gains (b, k) for the current settings.
     pub fn solref_gains(&self) -> (f64, f64) {
-        let tc = self.timeconst.max(2.0 * self.dt);
+        let tc = self.timeconst.max(2.0 * self.sim_dt);
         let d = self.impedance;
         (2.0 / (d * tc), 1.0 / (d * tc * tc * self.dampratio * self.dampratio))
     }

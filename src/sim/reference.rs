@@ -90,19 +90,19 @@ impl ReferenceSim {
         let model = &self.model;
         let cfg = &self.config;
         let p = &self.params;
-        let dt = cfg.dt;
+        let sim_dt = cfg.sim_dt;
         let nv = model.nv;
         let gravity = DVec3::from_array(cfg.gravity);
         let (q_prev, v_prev) = (self.q.clone(), self.v.clone());
         let mut m = mass_matrix(model, &self.q);
-        // Armature, damping and smooth friction loss, implicitly: (M + dt C) dv = dt (f - C v).
+        // Armature, damping and smooth friction loss, implicitly: (M + sim_dt C) dv = sim_dt (f - C v).
         let mut damp = vec![0.0; model.nu()];
         for (k, &b) in model.actuated.iter().enumerate() {
             let d = model.bodies[b].v_index;
             let a = &model.actuators[k];
             damp[k] = a.damping * p.damping_scale[k]
                 + a.frictionloss * p.frictionloss_scale[k] / (self.v[d].abs() + FRICTION_VEL);
-            let x = m.get(d, d) + a.armature * p.armature_scale[k] + dt * damp[k];
+            let x = m.get(d, d) + a.armature * p.armature_scale[k] + sim_dt * damp[k];
             m.set(d, d, x);
         }
         let chol = m.cholesky().expect("mass matrix is positive definite");
@@ -118,7 +118,7 @@ impl ReferenceSim {
             f[body.v_index] += u - damp[k] * qd;
         }
         let acc = solve(&f);
-        let vstar: Vec<f64> = self.v.iter().zip(&acc).map(|(v, a)| v + dt * a).collect();
+        let vstar: Vec<f64> = self.v.iter().zip(&acc).map(|(v, a)| v + sim_dt * a).collect();
 
         let imp = cfg.impedance;
         let (kb, kk) = cfg.solref_gains();
@@ -148,9 +148,9 @@ impl ReferenceSim {
                     (0..nv).map(|i| d.x * jac[0][i] + d.y * jac[1][i] + d.z * jac[2][i]).collect();
                 let vrel = dot(&j, &self.v);
                 target.push(if k == 0 {
-                    vrel + dt * (-kb * vrel - kk * dist)
+                    vrel + sim_dt * (-kb * vrel - kk * dist)
                 } else {
-                    vrel + dt * (-kb * vrel)
+                    vrel + sim_dt * (-kb * vrel)
                 });
                 lambda.push(self.lambda[3 * c + k]);
                 rows_j.push(j);
@@ -171,7 +171,7 @@ impl ReferenceSim {
             let mut j = vec![0.0; nv];
             j[body.v_index] = sign;
             let vrel = sign * self.v[body.v_index];
-            target.push(vrel + dt * (-kb * vrel - kk * dist));
+            target.push(vrel + sim_dt * (-kb * vrel - kk * dist));
             lambda.push(0.0);
             rows_j.push(j);
         }
@@ -221,30 +221,30 @@ impl ReferenceSim {
             self.contact_force[c] = match row {
                 Some((r0, frame)) => {
                     self.lambda[3 * c..3 * c + 3].copy_from_slice(&lambda[*r0..*r0 + 3]);
-                    (frame[0] * lambda[*r0] + frame[1] * lambda[r0 + 1] + frame[2] * lambda[r0 + 2]) / dt
+                    (frame[0] * lambda[*r0] + frame[1] * lambda[r0 + 1] + frame[2] * lambda[r0 + 2]) / sim_dt
                 }
                 None => DVec3::ZERO,
             };
         }
         // Semi-implicit Euler.
         for i in 0..nv {
-            self.qacc[i] = (vel[i] - v_prev[i]) / dt;
+            self.qacc[i] = (vel[i] - v_prev[i]) / sim_dt;
         }
         self.v = vel;
         for b in &model.bodies {
             let (qi, vi) = (b.q_index, b.v_index);
             if b.joint == JointKind::Free {
                 for k in 0..3 {
-                    self.q[qi + k] += dt * self.v[vi + k];
+                    self.q[qi + k] += sim_dt * self.v[vi + k];
                 }
                 let qn = quat_integrate_body(
                     [self.q[qi + 3], self.q[qi + 4], self.q[qi + 5], self.q[qi + 6]],
                     DVec3::new(self.v[vi + 3], self.v[vi + 4], self.v[vi + 5]),
-                    dt,
+                    sim_dt,
                 );
                 self.q[qi + 3..qi + 7].copy_from_slice(&qn);
             } else {
-                self.q[qi] += dt * self.v[vi];
+                self.q[qi] += sim_dt * self.v[vi];
             }
         }
         let ok = self.q.iter().all(|x| x.is_finite() && x.abs() < 1e6)

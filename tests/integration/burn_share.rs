@@ -8,7 +8,7 @@ use lift::gpu::with_tensor_buffer;
 use lift::robot::spatial::quat_integrate_body;
 use lift::sim::kernels::IntegrateQuat;
 
-fn reference(quats: &[[f32; 4]], omegas: &[[f32; 4]], steps: u32, dt: f32) -> Vec<[f64; 4]> {
+fn reference(quats: &[[f32; 4]], omegas: &[[f32; 4]], steps: u32, sim_dt: f32) -> Vec<[f64; 4]> {
     quats
         .iter()
         .zip(omegas)
@@ -16,7 +16,7 @@ fn reference(quats: &[[f32; 4]], omegas: &[[f32; 4]], steps: u32, dt: f32) -> Ve
             let mut q = q.map(|x| x as f64);
             let w = DVec3::new(w[0] as f64, w[1] as f64, w[2] as f64);
             for _ in 0..steps {
-                q = quat_integrate_body(q, w, dt as f64);
+                q = quat_integrate_body(q, w, sim_dt as f64);
             }
             q
         })
@@ -33,10 +33,10 @@ fn burn_tensor_and_wgsl_kernel_exchange_buffers_on_device() {
     let device = ctx.burn_device().expect("burn shares the device");
     let n = 1000;
     let (quats, omegas) = sample_quats(n, 3);
-    let (steps, dt) = (20u32, 0.002f32);
-    let expect = reference(&quats, &omegas, steps, dt);
+    let (steps, sim_dt) = (20u32, 0.002f32);
+    let expect = reference(&quats, &omegas, steps, sim_dt);
     let kernel = IntegrateQuat::new(ctx, &quats, &omegas).unwrap();
-    kernel.set_params(ctx, steps, dt);
+    kernel.set_params(ctx, steps, sim_dt);
 
     // burn -> kernel: burn computes ω = 2 · (ω/2) on the device; our kernel reads that buffer.
     let half: Vec<f32> = omegas.iter().flatten().map(|x| x * 0.5).collect();

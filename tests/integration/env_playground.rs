@@ -14,7 +14,7 @@ use lift::robot::RobotModel;
 use lift::robot::dynamics::forward_kinematics;
 use lift::sim::Terrain;
 
-use crate::env_tasks::{DT, close, compare, observe, quat_rpy, quiet};
+use crate::env_tasks::{CTRL_DT, close, compare, observe, quat_rpy, quiet};
 use crate::support::Rng;
 
 fn term(name: &str) -> usize {
@@ -119,7 +119,7 @@ fn check_against_reference(name: &str, seed: u64) -> Vec<usize> {
     let pg = config.playground.as_ref().unwrap();
     let mut nonzero = vec![0usize; PLAYGROUND_TERMS.len()];
     for (e, (s, g)) in inputs.iter().zip(&out).enumerate() {
-        let r = evaluate(&config, &model, &terrain, DT, s);
+        let r = evaluate(&config, &model, &terrain, CTRL_DT, s);
         assert_eq!(r.obs.len(), a);
         assert_eq!(r.privileged.len(), p);
         compare("obs", e, &g.next_obs, &r.obs, 2e-4, None);
@@ -143,10 +143,10 @@ fn check_against_reference(name: &str, seed: u64) -> Vec<usize> {
             let want = if pg.freeze_phase_without_command && !moving {
                 PI
             } else {
-                wrap(s.phase[k] + 2.0 * PI * s.frequency * DT)
+                wrap(s.phase[k] + 2.0 * PI * s.frequency * CTRL_DT)
             };
             assert!(close(t[T_PHASE + k], want, 1e-5), "env {e}: phase {k} {} vs {want}", t[T_PHASE + k]);
-            let air = (s.air_time[k] + DT) * (1.0 - contact[k]);
+            let air = (s.air_time[k] + CTRL_DT) * (1.0 - contact[k]);
             assert!(close(t[T_AIR + k], air, 1e-5), "env {e}: air time {k}");
             assert_eq!(t[t_last_contact(nu) + k] as f64, contact[k], "env {e}: last contact {k}");
             let peak = t[t_swing_peak(nu) + k] as f64;
@@ -230,7 +230,7 @@ fn air_time_is_rewarded_at_first_contact_above_its_threshold() {
         assert_eq!((g.next_privileged[p - 10], g.next_privileged[p - 9]), (1.0, 1.0), "both feet down");
     }
     let k = term("feet_air_time");
-    let want = [0.4 + DT - 0.2, 0.3 + (0.3 + DT - 0.2), 0.0];
+    let want = [0.4 + CTRL_DT - 0.2, 0.3 + (0.3 + CTRL_DT - 0.2), 0.0];
     for (g, w) in out.iter().zip(want) {
         assert!((g.terms[k] as f64 - w).abs() < 1e-5, "feet_air_time {} vs {w}", g.terms[k]);
     }
@@ -392,7 +392,7 @@ fn g1_hand_on_thigh_is_a_collision_and_crossed_feet_end_the_episode() {
     for s in &mut inputs {
         place(&model, &terrain, &mut s.q, 0.2);
     }
-    let cpu: Vec<_> = inputs.iter().map(|s| evaluate(&config, &model, &terrain, DT, s)).collect();
+    let cpu: Vec<_> = inputs.iter().map(|s| evaluate(&config, &model, &terrain, CTRL_DT, s)).collect();
     let k_col = term("collision");
     let k_term = term("termination");
     let expect = [(0.0, false), (1.0, false), (0.0, true), (0.0, false)];
@@ -406,7 +406,7 @@ fn g1_hand_on_thigh_is_a_collision_and_crossed_feet_end_the_episode() {
         assert!(close(g.reward, r.reward, 2e-4), "env {e}: reward {} vs {}", g.reward, r.reward);
     }
     // G1's reward is not clipped: the termination penalty makes it negative.
-    assert!(out[2].reward < -1.0, "termination costs 100 × dt: {}", out[2].reward);
+    assert!(out[2].reward < -1.0, "termination costs 100 × ctrl_dt: {}", out[2].reward);
 }
 
 fn mean(x: &[f64]) -> f64 {

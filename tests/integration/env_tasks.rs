@@ -14,7 +14,7 @@ use lift::robot::dynamics::forward_kinematics;
 
 use crate::support::Rng;
 
-pub(crate) const DT: f64 = 0.02;
+pub(crate) const CTRL_DT: f64 = 0.02;
 
 /// A task config with every source of randomness in the observed step off.
 pub(crate) fn quiet(name: &str) -> TaskConfig {
@@ -170,7 +170,7 @@ fn check_against_reference(name: &str, seed: u64) {
     let task = env.read_task_state(ctx).unwrap();
     let mut contacts = 0;
     for (e, (s, g)) in inputs.iter().zip(&out).enumerate() {
-        let r: TaskOutput = evaluate(&config, &model, &terrain, DT, s);
+        let r: TaskOutput = evaluate(&config, &model, &terrain, CTRL_DT, s);
         if !(r.terminated || r.truncated) {
             // The task state a continuing episode carries into the next step.
             let t = &task[e];
@@ -181,10 +181,10 @@ fn check_against_reference(name: &str, seed: u64) {
             let wrap = |x: f64| (x + std::f64::consts::PI) % two_pi - std::f64::consts::PI;
             let moving = s.command.iter().map(|c| c * c).sum::<f64>().sqrt() > 0.01;
             let phase = match config.variant {
-                Variant::SimFinetune => [(s.phase[0] + s.frequency * DT) % 1.0, s.phase[1]],
+                Variant::SimFinetune => [(s.phase[0] + s.frequency * CTRL_DT) % 1.0, s.phase[1]],
                 Variant::Joystick if moving => [
-                    wrap(s.phase[0] + two_pi * s.frequency * DT),
-                    wrap(s.phase[1] + two_pi * s.frequency * DT),
+                    wrap(s.phase[0] + two_pi * s.frequency * CTRL_DT),
+                    wrap(s.phase[1] + two_pi * s.frequency * CTRL_DT),
                 ],
                 _ => [std::f64::consts::PI; 2],
             };
@@ -198,7 +198,7 @@ fn check_against_reference(name: &str, seed: u64) {
             }
             if config.variant == Variant::Joystick {
                 for k in 0..2 {
-                    let want = (s.air_time[k] + DT) * (1.0 - contact[k]);
+                    let want = (s.air_time[k] + CTRL_DT) * (1.0 - contact[k]);
                     assert!(
                         close(t[T_AIR + k], want, 1e-5),
                         "env {e}: air time {k} {} vs {want}",
@@ -269,7 +269,7 @@ fn rough_terrain_contacts_match_the_cpu_reference() {
     }
     let out = observe(ctx, &env, &inputs);
     for (e, (s, g)) in inputs.iter().zip(&out).enumerate() {
-        let r = evaluate(&config, &model, &terrain, DT, s);
+        let r = evaluate(&config, &model, &terrain, CTRL_DT, s);
         compare("privileged", e, &g.next_privileged, &r.privileged, 2e-4, None);
         compare("terms", e, &g.terms, &r.terms, 2e-4, Some(&REWARD_TERMS));
         if e % 2 == 0 {

@@ -11,8 +11,8 @@ fn integrate_quat_matches_cpu_f64_reference() {
     let n = 10_000; // not a multiple of the workgroup size: the tail must be handled
     let (quats, omegas) = sample_quats(n, 42);
     let kernel = IntegrateQuat::new(ctx, &quats, &omegas).unwrap();
-    let (steps, dt) = (10u32, 0.002f32);
-    kernel.set_params(ctx, steps, dt);
+    let (steps, sim_dt) = (10u32, 0.002f32);
+    kernel.set_params(ctx, steps, sim_dt);
     kernel.run(ctx, 5).unwrap();
     let got = kernel.quats.read(ctx).unwrap();
     let mut worst = 0.0f64;
@@ -20,7 +20,7 @@ fn integrate_quat_matches_cpu_f64_reference() {
         let mut q = quats[i].map(|x| x as f64);
         let w = DVec3::new(omegas[i][0] as f64, omegas[i][1] as f64, omegas[i][2] as f64);
         for _ in 0..steps * 5 {
-            q = quat_integrate_body(q, w, dt as f64);
+            q = quat_integrate_body(q, w, sim_dt as f64);
         }
         // q and -q are the same rotation; the kernel keeps the sign, so compare directly.
         let err = (0..4).map(|k| (q[k] - got[i][k] as f64).abs()).fold(0.0, f64::max);

@@ -289,18 +289,18 @@ fn contact_jacobian_maps_velocities_to_fk_point_velocities() {
 }
 
 /// One RK4 step of the unforced dynamics in zero gravity.
-fn rk4(model: &RobotModel, q: &[f64], v: &[f64], dt: f64) -> (Vec<f64>, Vec<f64>) {
+fn rk4(model: &RobotModel, q: &[f64], v: &[f64], h: f64) -> (Vec<f64>, Vec<f64>) {
     let zero = vec![0.0; model.nv];
     let f = |q: &[f64], v: &[f64]| {
         (qdot(model, q, v), forward_dynamics(model, q, v, &zero, DVec3::ZERO).unwrap())
     };
     let add = |a: &[f64], b: &[f64], s: f64| a.iter().zip(b).map(|(x, y)| x + s * y).collect::<Vec<_>>();
     let (k1q, k1v) = f(q, v);
-    let (k2q, k2v) = f(&add(q, &k1q, dt / 2.0), &add(v, &k1v, dt / 2.0));
-    let (k3q, k3v) = f(&add(q, &k2q, dt / 2.0), &add(v, &k2v, dt / 2.0));
-    let (k4q, k4v) = f(&add(q, &k3q, dt), &add(v, &k3v, dt));
+    let (k2q, k2v) = f(&add(q, &k1q, h / 2.0), &add(v, &k1v, h / 2.0));
+    let (k3q, k3v) = f(&add(q, &k2q, h / 2.0), &add(v, &k2v, h / 2.0));
+    let (k4q, k4v) = f(&add(q, &k3q, h), &add(v, &k3v, h));
     let comb = |x: &[f64], a: &[f64], b: &[f64], c: &[f64], d: &[f64]| {
-        (0..x.len()).map(|i| x[i] + dt / 6.0 * (a[i] + 2.0 * b[i] + 2.0 * c[i] + d[i])).collect::<Vec<_>>()
+        (0..x.len()).map(|i| x[i] + h / 6.0 * (a[i] + 2.0 * b[i] + 2.0 * c[i] + d[i])).collect::<Vec<_>>()
     };
     let mut qn = comb(q, &k1q, &k2q, &k3q, &k4q);
     normalize_q(model, &mut qn);
@@ -322,13 +322,13 @@ fn free_floating_robot_conserves_momentum_and_energy_in_zero_gravity() {
         }
         let e0 = kinetic_energy(&model, &q, &v);
         let m0 = centroidal_momentum(&model, &q, &v);
-        let (dt, steps) = (1e-3, 1000); // 1 s of flailing
+        let (h, steps) = (1e-3, 1000); // 1 s of flailing
         for _ in 0..steps {
-            (q, v) = rk4(&model, &q, &v, dt);
+            (q, v) = rk4(&model, &q, &v, h);
         }
         let e1 = kinetic_energy(&model, &q, &v);
         let m1 = centroidal_momentum(&model, &q, &v);
-        // Stated drift bounds for RK4 at dt = 1 ms over 1 s.
+        // Stated drift bounds for RK4 at h = 1 ms over 1 s.
         assert!((e1 - e0).abs() < 1e-6 * e0, "{name}: energy {e0} -> {e1}");
         assert!(
             (m1.linear - m0.linear).length() < 1e-9 * (1.0 + m0.linear.length()),
@@ -343,7 +343,7 @@ fn free_floating_robot_conserves_momentum_and_energy_in_zero_gravity() {
             m1.angular
         );
         // The COM moves in a straight line at constant velocity.
-        let expect = m0.com + m0.com_velocity * (dt * steps as f64);
+        let expect = m0.com + m0.com_velocity * (h * steps as f64);
         assert!((m1.com - expect).length() < 1e-8, "{name}: com {} vs {expect}", m1.com);
     }
 }

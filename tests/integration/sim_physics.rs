@@ -110,7 +110,7 @@ fn zero_gravity_floating_robot_conserves_momentum() {
         m0.angular.length(),
         (mr.angular - m0.angular).length()
     );
-    // Stated bounds: semi-implicit Euler at dt = 2 ms over 1 s of flailing drifts by less than
+    // Stated bounds: semi-implicit Euler at sim_dt = 2 ms over 1 s of flailing drifts by less than
     // 0.2 % (linear) and 0.5 % (angular); the f32 kernel agrees with the f64 run to 1e-3.
     assert!(dp < 2e-3 * m0.linear.length(), "linear momentum drift {dp}");
     assert!(dl < 5e-3 * m0.angular.length(), "angular momentum drift {dl}");

@@ -14,10 +14,10 @@ pub struct IntegrateQuatParams {
     pub count: u32,
     pub steps: u32,
     /// Time step (s).
-    pub dt: f32,
+    pub sim_dt: f32,
     pub _pad: u32,
 }
-gpu_struct!(IntegrateQuatParams { count, steps, dt, _pad });
+gpu_struct!(IntegrateQuatParams { count, steps, sim_dt, _pad });
 
 /// Integrates `count` quaternions (w, x, y, z) in place by their body-frame angular velocities.
 pub struct IntegrateQuat {
@@ -68,8 +68,8 @@ impl IntegrateQuat {
     }
 
     /// Set the step count and time step used by the following dispatches.
-    pub fn set_params(&self, ctx: &GpuContext, steps: u32, dt: f32) {
-        let p = IntegrateQuatParams { count: self.count as u32, steps, dt, _pad: 0 };
+    pub fn set_params(&self, ctx: &GpuContext, steps: u32, sim_dt: f32) {
+        let p = IntegrateQuatParams { count: self.count as u32, steps, sim_dt, _pad: 0 };
         ctx.queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&p));
     }
 
