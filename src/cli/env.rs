@@ -12,6 +12,12 @@ use super::{context, write_atomic};
 pub enum EnvCommand {
     /// The built-in tasks with their observation sizes.
     List,
+    /// A task's observation layouts (actor, privileged, world-model state) as markdown tables:
+    /// index range, kernel constant key, content, normalization.
+    Layout {
+        /// Task name (`lift env list`).
+        task: String,
+    },
     /// Step a task and write per-step observations, reward terms and done flags as JSONL.
     Rollout {
         /// Task name (`lift env list`).
@@ -48,6 +54,12 @@ pub fn run(adapter: &str, cmd: EnvCommand) -> Result<()> {
                     c.robot, c.terrain
                 );
             }
+            Ok(())
+        }
+        EnvCommand::Layout { task } => {
+            let c = TaskConfig::preset(&task)?;
+            let model = lift::robot::RobotModel::load(&c.robot)?;
+            print!("{}", lift::envs::layout::markdown_for(c.variant, model.nu()));
             Ok(())
         }
         EnvCommand::Rollout { task, envs, steps, policy, seed, record, no_record, out } => {

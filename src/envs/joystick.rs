@@ -10,95 +10,173 @@ use crate::gpu::shader::{compose_with, raw};
 use crate::gpu::{Binding, ComputeKernel, GpuBuffer, GpuContext, workgroups_for};
 use crate::gpu_struct;
 use crate::robot::RobotModel;
-use crate::sim::codegen::{Topology, kinematics_wgsl};
 use crate::sim::{Simulator, Terrain};
 
 use super::EnvError;
+use super::joystick_include::task_include;
 use super::task::{CommandMode, GeomShape, TaskConfig, Termination};
 
+/// The task kernel's uniform (twin of `TaskParams` in `shaders/envs/joystick/types.wgsl`; every
+/// field is documented there).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct TaskParams {
-    pub num_envs: u32,
-    pub variant: u32,
-    pub episode_length: u32,
-    pub seed: u32,
-    pub flags: u32,
-    pub row: u32,
-    pub obs_dim: u32,
-    pub priv_dim: u32,
-    pub terrain_kind: u32,
-    pub hf_nx: u32,
-    pub hf_ny: u32,
-    pub hf_cell: f32,
-    pub ctrl_dt: f32,
-    pub resample_steps: u32,
-    pub _pad0: u32,
-    pub _pad1: u32,
     pub hf_origin: [f32; 4],
     pub gravity: [f32; 4],
     pub home_pos: [f32; 4],
     pub home_quat: [f32; 4],
     pub fixed_command: [f32; 4],
     pub command_range: [f32; 4],
-    pub gait: [f32; 4],
-    pub push: [f32; 4],
-    pub noise: [f32; 4],
-    pub reward: [f32; 4],
-    pub dr_friction: [f32; 4],
-    pub dr_mass: [f32; 4],
-    pub dr_gain: [f32; 4],
-    pub dr_misc: [f32; 4],
-    pub reset: [f32; 4],
-    pub reset2: [f32; 4],
     pub foot_box: [f32; 4],
     pub foot_box_offset: [f32; 4],
-    pub strict: [f32; 4],
-    pub pg0: [f32; 4],
-    pub pg1: [f32; 4],
-    pub pg2: [f32; 4],
-    pub pg3: [f32; 4],
+    pub orientation_target: [f32; 4],
+    pub num_envs: u32,
+    pub episode_length: u32,
+    pub seed: u32,
+    pub flags: u32,
+    pub row: u32,
+    pub obs_dim: u32,
+    pub priv_dim: u32,
+    pub resample_steps: u32,
+    pub terrain_kind: u32,
+    pub hf_nx: u32,
+    pub hf_ny: u32,
+    pub hf_cell: f32,
+    pub ctrl_dt: f32,
+    pub zero_command_probability: f32,
+    pub tracking_sigma: f32,
+    pub base_height_target: f32,
+    pub swing_period: f32,
+    pub foot_distance_min: f32,
+    pub gait_frequency_lo: f32,
+    pub gait_frequency_hi: f32,
+    pub push_interval_lo: f32,
+    pub push_interval_hi: f32,
+    pub push_magnitude_lo: f32,
+    pub push_magnitude_hi: f32,
+    pub noise_gravity: f32,
+    pub noise_gyro: f32,
+    pub noise_joint_pos: f32,
+    pub noise_joint_vel: f32,
+    pub reset_xy: f32,
+    pub reset_yaw: f32,
+    pub reset_joint_scale_lo: f32,
+    pub reset_joint_scale_hi: f32,
+    pub reset_base_velocity: f32,
+    pub initial_joint_offset: f32,
+    pub nominal_friction: f32,
+    pub floor_friction_lo: f32,
+    pub floor_friction_hi: f32,
+    pub frictionloss_scale_lo: f32,
+    pub frictionloss_scale_hi: f32,
+    pub link_mass_scale_lo: f32,
+    pub link_mass_scale_hi: f32,
+    pub trunk_added_mass_lo: f32,
+    pub trunk_added_mass_hi: f32,
+    pub kp_scale_lo: f32,
+    pub kp_scale_hi: f32,
+    pub damping_scale_lo: f32,
+    pub damping_scale_hi: f32,
+    pub armature_scale_lo: f32,
+    pub armature_scale_hi: f32,
+    pub ankle_damping_scale_lo: f32,
+    pub ankle_damping_scale_hi: f32,
+    pub strict_height_lo: f32,
+    pub strict_height_hi: f32,
+    pub strict_speed_max: f32,
+    pub strict_tilt_max: f32,
+    pub max_foot_height: f32,
+    pub air_time_min: f32,
+    pub air_time_max: f32,
+    pub stand_still_threshold: f32,
+    pub max_contact_force: f32,
+    pub hip_deviation_threshold: f32,
+    pub linvel_noise: f32,
+    pub reward_clip: f32,
+    pub soft_limit_factor: f32,
+    pub freeze_phase_without_command: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
 }
 gpu_struct!(TaskParams {
-    num_envs,
-    variant,
-    episode_length,
-    seed,
-    flags,
-    row,
-    obs_dim,
-    priv_dim,
-    terrain_kind,
-    hf_nx,
-    hf_ny,
-    hf_cell,
-    ctrl_dt,
-    resample_steps,
-    _pad0,
-    _pad1,
     hf_origin,
     gravity,
     home_pos,
     home_quat,
     fixed_command,
     command_range,
-    gait,
-    push,
-    noise,
-    reward,
-    dr_friction,
-    dr_mass,
-    dr_gain,
-    dr_misc,
-    reset,
-    reset2,
     foot_box,
     foot_box_offset,
-    strict,
-    pg0,
-    pg1,
-    pg2,
-    pg3
+    orientation_target,
+    num_envs,
+    episode_length,
+    seed,
+    flags,
+    row,
+    obs_dim,
+    priv_dim,
+    resample_steps,
+    terrain_kind,
+    hf_nx,
+    hf_ny,
+    hf_cell,
+    ctrl_dt,
+    zero_command_probability,
+    tracking_sigma,
+    base_height_target,
+    swing_period,
+    foot_distance_min,
+    gait_frequency_lo,
+    gait_frequency_hi,
+    push_interval_lo,
+    push_interval_hi,
+    push_magnitude_lo,
+    push_magnitude_hi,
+    noise_gravity,
+    noise_gyro,
+    noise_joint_pos,
+    noise_joint_vel,
+    reset_xy,
+    reset_yaw,
+    reset_joint_scale_lo,
+    reset_joint_scale_hi,
+    reset_base_velocity,
+    initial_joint_offset,
+    nominal_friction,
+    floor_friction_lo,
+    floor_friction_hi,
+    frictionloss_scale_lo,
+    frictionloss_scale_hi,
+    link_mass_scale_lo,
+    link_mass_scale_hi,
+    trunk_added_mass_lo,
+    trunk_added_mass_hi,
+    kp_scale_lo,
+    kp_scale_hi,
+    damping_scale_lo,
+    damping_scale_hi,
+    armature_scale_lo,
+    armature_scale_hi,
+    ankle_damping_scale_lo,
+    ankle_damping_scale_hi,
+    strict_height_lo,
+    strict_height_hi,
+    strict_speed_max,
+    strict_tilt_max,
+    max_foot_height,
+    air_time_min,
+    air_time_max,
+    stand_still_threshold,
+    max_contact_force,
+    hip_deviation_threshold,
+    linvel_noise,
+    reward_clip,
+    soft_limit_factor,
+    freeze_phase_without_command,
+    _pad0,
+    _pad1,
+    _pad2
 });
 
 #[repr(C)]
@@ -172,13 +250,17 @@ pub const FRAME_RIGHT_CONTACT: u32 = 4;
 pub const FRAME_TORSO: u32 = 5;
 pub const FRAME_GEOM: u32 = 6;
 
-/// Task-state slots per env (as the shader's T_* constants); counters are u32 bit patterns.
+/// Task-state slots per env, [slot][N] in the `task` buffer (counters are u32 bit patterns).
+/// The kernel's `T_*` constants are generated from `task_slot_table`.
 pub const T_STEP: usize = 0;
+pub const T_CMD_STEP: usize = 1;
 pub const T_CMD: usize = 2;
 pub const T_FREQ: usize = 5;
 pub const T_PHASE: usize = 6;
 pub const T_PUSH_INTERVAL: usize = 8;
+pub const T_PUSH_STEP: usize = 9;
 pub const T_AIR: usize = 10;
+pub const T_COUNTER: usize = 12;
 pub const T_LAST_ACT: usize = 13;
 /// After the last actions: the Playground tasks' last foot contacts (2) and swing peaks (2).
 pub fn t_last_contact(nu: usize) -> usize {
@@ -192,12 +274,27 @@ pub fn task_slots(nu: usize) -> usize {
     T_LAST_ACT + nu + 4
 }
 
-fn v4(a: [f64; 3], w: f64) -> [f32; 4] {
-    [a[0] as f32, a[1] as f32, a[2] as f32, w as f32]
+/// Every task-state slot with its kernel name, in order (the generated `T_*` constants and
+/// `NTASK`); a unit test checks the slots are contiguous.
+pub fn task_slot_table(nu: usize) -> Vec<(&'static str, usize, usize)> {
+    vec![
+        ("T_STEP", T_STEP, 1),
+        ("T_CMD_STEP", T_CMD_STEP, 1),
+        ("T_CMD", T_CMD, 3),
+        ("T_FREQ", T_FREQ, 1),
+        ("T_PHASE", T_PHASE, 2),
+        ("T_PUSH_INTERVAL", T_PUSH_INTERVAL, 1),
+        ("T_PUSH_STEP", T_PUSH_STEP, 1),
+        ("T_AIR", T_AIR, 2),
+        ("T_COUNTER", T_COUNTER, 1),
+        ("T_LAST_ACT", T_LAST_ACT, nu),
+        ("T_LAST_CONTACT", t_last_contact(nu), 2),
+        ("T_SWING_PEAK", t_swing_peak(nu), 2),
+    ]
 }
 
-fn pair(a: [f64; 2], b: [f64; 2]) -> [f32; 4] {
-    [a[0] as f32, a[1] as f32, b[0] as f32, b[1] as f32]
+fn v4(a: [f64; 3], w: f64) -> [f32; 4] {
+    [a[0] as f32, a[1] as f32, a[2] as f32, w as f32]
 }
 
 /// The sensor frames of a joystick task in kernel slot order: imu, left and right foot sites,
@@ -386,88 +483,104 @@ pub fn task_params(
     })?;
     let (obs, privileged, wm) = config.dims_for(model.nu());
     let (kind, nx, ny, cell, origin, _) = terrain.gpu_fields();
-    let mut flags = 0;
-    for (on, f) in [
-        (config.noise, FLAG_NOISE),
-        (config.push, FLAG_PUSH),
-        (config.domain_randomization, FLAG_DR),
-        (config.termination == Termination::Strict, FLAG_STRICT),
-        (config.command == CommandMode::Fixed, FLAG_FIXED_COMMAND),
-    ] {
-        if on {
-            flags |= f;
-        }
-    }
     let r = &config.randomization;
     let q = &home.q;
     let pg = if config.variant.is_playground() { Some(config.playground()?) } else { None };
+    let f = |x: f64| x as f32;
+    let pgf = |get: fn(&super::task::PlaygroundConfig) -> f64| pg.map_or(0.0, |p| get(p) as f32);
     Ok(TaskParams {
-        num_envs: num_envs as u32,
-        variant: config.variant.code(),
-        episode_length: config.episode_length,
-        seed: 0,
-        flags,
-        row: (obs + privileged + wm) as u32,
-        obs_dim: obs as u32,
-        priv_dim: privileged as u32,
-        terrain_kind: kind,
-        hf_nx: nx,
-        hf_ny: ny,
-        hf_cell: cell,
-        ctrl_dt: ctrl_dt as f32,
-        resample_steps: config.resample_steps,
-        _pad0: 0,
-        _pad1: 0,
         hf_origin: [origin[0], origin[1], origin[2], 0.0],
         gravity: v4(gravity, 0.0),
         home_pos: v4([q[0], q[1], q[2]], 0.0),
         home_quat: [q[3] as f32, q[4] as f32, q[5] as f32, q[6] as f32],
         fixed_command: v4(config.fixed_command, 0.0),
-        command_range: v4(config.command_range, config.zero_command_probability),
-        gait: pair(config.gait_frequency, [0.0, 0.0]),
-        push: pair(config.push_interval_s, config.push_magnitude),
-        noise: config.noise_scales.map(|x| x as f32),
-        reward: [
-            config.tracking_sigma as f32,
-            config.base_height_target as f32,
-            config.swing_period as f32,
-            config.foot_distance_min as f32,
-        ],
-        dr_friction: pair(r.floor_friction, r.frictionloss_scale),
-        dr_mass: pair(r.link_mass_scale, r.trunk_added_mass),
-        dr_gain: pair(r.kp_scale, r.damping_scale),
-        dr_misc: pair(r.armature_scale, r.ankle_damping_scale),
-        reset: pair([config.reset_xy, config.reset_yaw], config.reset_joint_scale),
-        reset2: [
-            config.reset_base_velocity as f32,
-            r.initial_joint_offset as f32,
-            config.nominal_friction as f32,
-            0.0,
-        ],
+        command_range: v4(config.command_range, 0.0),
         foot_box: v4(config.foot_box_half, 0.0),
         foot_box_offset: v4(config.foot_box_offset, 0.0),
-        strict: config.strict_bounds.map(|x| x as f32),
-        pg0: pg.map_or([0.0; 4], |p| {
-            [
-                p.max_foot_height as f32,
-                p.air_time_range[0] as f32,
-                p.air_time_range[1] as f32,
-                p.stand_still_threshold as f32,
-            ]
-        }),
-        pg1: pg.map_or([0.0; 4], |p| {
-            [
-                p.max_contact_force as f32,
-                p.hip_deviation_threshold as f32,
-                p.linvel_noise as f32,
-                p.reward_clip.unwrap_or(-1.0) as f32,
-            ]
-        }),
-        pg2: pg.and_then(|p| p.orientation_target).map_or([0.0; 4], |t| v4(t, 1.0)),
-        pg3: pg.map_or([0.0; 4], |p| {
-            [p.soft_limit_factor as f32, p.freeze_phase_without_command as u32 as f32, 0.0, 0.0]
-        }),
+        orientation_target: pg.and_then(|p| p.orientation_target).map_or([0.0; 4], |t| v4(t, 1.0)),
+        num_envs: num_envs as u32,
+        episode_length: config.episode_length,
+        seed: 0,
+        flags: 0,
+        row: (obs + privileged + wm) as u32,
+        obs_dim: obs as u32,
+        priv_dim: privileged as u32,
+        resample_steps: config.resample_steps,
+        terrain_kind: kind,
+        hf_nx: nx,
+        hf_ny: ny,
+        hf_cell: cell,
+        ctrl_dt: f(ctrl_dt),
+        zero_command_probability: f(config.zero_command_probability),
+        tracking_sigma: f(config.tracking_sigma),
+        base_height_target: f(config.base_height_target),
+        swing_period: f(config.swing_period),
+        foot_distance_min: f(config.foot_distance_min),
+        gait_frequency_lo: f(config.gait_frequency[0]),
+        gait_frequency_hi: f(config.gait_frequency[1]),
+        push_interval_lo: f(config.push_interval_s[0]),
+        push_interval_hi: f(config.push_interval_s[1]),
+        push_magnitude_lo: f(config.push_magnitude[0]),
+        push_magnitude_hi: f(config.push_magnitude[1]),
+        noise_gravity: f(config.noise_scales[0]),
+        noise_gyro: f(config.noise_scales[1]),
+        noise_joint_pos: f(config.noise_scales[2]),
+        noise_joint_vel: f(config.noise_scales[3]),
+        reset_xy: f(config.reset_xy),
+        reset_yaw: f(config.reset_yaw),
+        reset_joint_scale_lo: f(config.reset_joint_scale[0]),
+        reset_joint_scale_hi: f(config.reset_joint_scale[1]),
+        reset_base_velocity: f(config.reset_base_velocity),
+        initial_joint_offset: f(r.initial_joint_offset),
+        nominal_friction: f(config.nominal_friction),
+        floor_friction_lo: f(r.floor_friction[0]),
+        floor_friction_hi: f(r.floor_friction[1]),
+        frictionloss_scale_lo: f(r.frictionloss_scale[0]),
+        frictionloss_scale_hi: f(r.frictionloss_scale[1]),
+        link_mass_scale_lo: f(r.link_mass_scale[0]),
+        link_mass_scale_hi: f(r.link_mass_scale[1]),
+        trunk_added_mass_lo: f(r.trunk_added_mass[0]),
+        trunk_added_mass_hi: f(r.trunk_added_mass[1]),
+        kp_scale_lo: f(r.kp_scale[0]),
+        kp_scale_hi: f(r.kp_scale[1]),
+        damping_scale_lo: f(r.damping_scale[0]),
+        damping_scale_hi: f(r.damping_scale[1]),
+        armature_scale_lo: f(r.armature_scale[0]),
+        armature_scale_hi: f(r.armature_scale[1]),
+        ankle_damping_scale_lo: f(r.ankle_damping_scale[0]),
+        ankle_damping_scale_hi: f(r.ankle_damping_scale[1]),
+        strict_height_lo: f(config.strict_bounds[0]),
+        strict_height_hi: f(config.strict_bounds[1]),
+        strict_speed_max: f(config.strict_bounds[2]),
+        strict_tilt_max: f(config.strict_bounds[3]),
+        max_foot_height: pgf(|p| p.max_foot_height),
+        air_time_min: pgf(|p| p.air_time_range[0]),
+        air_time_max: pgf(|p| p.air_time_range[1]),
+        stand_still_threshold: pgf(|p| p.stand_still_threshold),
+        max_contact_force: pgf(|p| p.max_contact_force),
+        hip_deviation_threshold: pgf(|p| p.hip_deviation_threshold),
+        linvel_noise: pgf(|p| p.linvel_noise),
+        reward_clip: pgf(|p| p.reward_clip.unwrap_or(-1.0)),
+        soft_limit_factor: pgf(|p| p.soft_limit_factor),
+        freeze_phase_without_command: pg.is_some_and(|p| p.freeze_phase_without_command) as u32,
+        _pad0: 0,
+        _pad1: 0,
+        _pad2: 0,
     })
+}
+
+/// The compile-time feature bits of a task (`TASK_FLAGS` of the generated include).
+pub fn task_flags(config: &TaskConfig) -> u32 {
+    [
+        (config.noise, FLAG_NOISE),
+        (config.push, FLAG_PUSH),
+        (config.domain_randomization, FLAG_DR),
+        (config.termination == Termination::Strict, FLAG_STRICT),
+        (config.command == CommandMode::Fixed, FLAG_FIXED_COMMAND),
+    ]
+    .into_iter()
+    .filter(|(on, _)| *on)
+    .fold(0, |acc, (_, f)| acc | f)
 }
 
 /// The device buffers of one `VecEnv` that the task kernels bind (besides the simulator's).
@@ -495,8 +608,8 @@ pub struct JoystickKernels {
 impl JoystickKernels {
     pub const WORKGROUP_SIZE: u32 = 64;
     pub const SHADER: &'static str = "envs/joystick.wgsl";
-    /// The include replaced by the task's constants and the forward kinematics generated for
-    /// the model's frames (`generated`).
+    /// The include replaced by the task's generated constants, kinematics and variant files
+    /// (`joystick_include::task_include`).
     pub const GENERATED: &'static str = "envs/task_generated.wgsl";
 
     pub fn infos() -> Vec<KernelInfo> {
@@ -510,82 +623,13 @@ impl JoystickKernels {
             .collect()
     }
 
-    /// The generated include: `VARIANT`, `TASK_FLAGS`, `NTERM`, `FRAME_TORSO_SLOT`, the forward
-    /// kinematics `env_kinematics()` of the task's frames, the per-foot contact forces and the
-    /// sensor-pair overlap tests, every frame index a constant.
-    pub fn generated(
-        topology: &Topology,
-        config: &TaskConfig,
-        set: &FrameSet,
-        params: &TaskParams,
-    ) -> Result<String, EnvError> {
-        let roles = set.roles();
-        let mut out = format!(
-            "const VARIANT: u32 = {}u;\nconst TASK_FLAGS: u32 = {}u;\nconst NTERM: u32 = {}u;\nconst FRAME_TORSO_SLOT: u32 = {}u;\n",
-            params.variant,
-            params.flags & !FLAG_FORCE_RESET,
-            config.terms().len(),
-            set.torso
-        );
-        out += &kinematics_wgsl(topology, &set.bodies, &touch_groups(&roles));
-        // Contact c is frame 3 + c (model order, as the simulator's contact-force slots).
-        for (side, role) in [("left", FRAME_LEFT_CONTACT), ("right", FRAME_RIGHT_CONTACT)] {
-            let mut e = String::from("vec3<f32>(0.0)");
-            for (c, _) in roles.iter().skip(3).enumerate().filter(|(_, r)| **r == role) {
-                e += &format!(" + contact_force({c}u)");
-            }
-            out += &format!("fn foot_force_{side}() -> vec3<f32> {{\n    return {e};\n}}\n");
-        }
-        let (pairs_c, pairs_t) = match &config.playground {
-            Some(pg) if config.variant.is_playground() => {
-                let index = |n: &str| pg.geoms.iter().position(|g| g.name == n).expect("validated");
-                let test = |pair: &[String; 2]| -> Result<String, EnvError> {
-                    let (a, b) = (index(&pair[0]), index(&pair[1]));
-                    let (fa, fb) = (set.geoms[a], set.geoms[b]);
-                    let boxed = |f: usize| format!("kin_pos[{f}], kin_rot[{f}], frames[{f}].extent.xyz");
-                    let capsule = |f: usize| {
-                        format!(
-                            "kin_pos[{f}], kin_pos[{f}] + kin_rot[{f}] * frames[{f}].extent.xyz, frames[{f}].extent.w"
-                        )
-                    };
-                    match (&pg.geoms[a].shape, &pg.geoms[b].shape) {
-                        (GeomShape::Box { .. }, GeomShape::Box { .. }) => {
-                            Ok(format!("boxes_overlap({}, {})", boxed(fa), boxed(fb)))
-                        }
-                        (GeomShape::Capsule { .. }, GeomShape::Capsule { .. }) => {
-                            Ok(format!("capsules_overlap({}, {})", capsule(fa), capsule(fb)))
-                        }
-                        _ => Err(EnvError::Config(format!(
-                            "task `{}`: sensor pair {pair:?}: only box-box and capsule-capsule pairs are supported",
-                            config.name
-                        ))),
-                    }
-                };
-                let join = |pairs: &[[String; 2]]| -> Result<String, EnvError> {
-                    let tests = pairs.iter().map(test).collect::<Result<Vec<_>, _>>()?;
-                    Ok(if tests.is_empty() { "false".into() } else { tests.join(" || ") })
-                };
-                (join(&pg.collision_pairs)?, join(&pg.termination_pairs)?)
-            }
-            _ => ("false".into(), "false".into()),
-        };
-        out += &format!("fn sensor_collision() -> bool {{\n    return {pairs_c};\n}}\n");
-        out += &format!("fn sensor_contact_termination() -> bool {{\n    return {pairs_t};\n}}\n");
-        Ok(out)
-    }
-
-    /// The kernel source for a model, its task, its sensor frames and the task's parameters.
-    pub fn source(
-        sim: &Simulator,
-        config: &TaskConfig,
-        set: &FrameSet,
-        params: &TaskParams,
-    ) -> Result<String, EnvError> {
+    /// The kernel source for a model, its task and its sensor frames.
+    pub fn source(sim: &Simulator, config: &TaskConfig, set: &FrameSet) -> Result<String, EnvError> {
         let consts = sim.buffers.sizes.wgsl();
-        let kin = Self::generated(&sim.buffers.topology, config, set, params)?;
+        let include = task_include(&sim.buffers.topology, config, set, sim.model.nu())?;
         Ok(compose_with(Self::SHADER, &|p| match p {
             "sim/model_sizes.wgsl" => Some(consts.clone()),
-            Self::GENERATED => Some(kin.clone()),
+            Self::GENERATED => Some(include.clone()),
             _ => raw(p).map(str::to_string),
         })?)
     }
@@ -595,11 +639,10 @@ impl JoystickKernels {
         sim: &Simulator,
         config: &TaskConfig,
         set: &FrameSet,
-        params: &TaskParams,
         params_buf: &wgpu::Buffer,
         b: &TaskBuffers<'_>,
     ) -> Result<Self, EnvError> {
-        let source = Self::source(sim, config, set, params)?;
+        let source = Self::source(sim, config, set)?;
         use Binding::{ReadOnly as R, ReadWrite as W, Uniform as U};
         let layout = [U, R, R, R, R, W, W, W, W, W, R, W, W, W, W, R];
         let pre = ComputeKernel::from_source(ctx, Self::SHADER, &source, "pre_step", &layout)?;

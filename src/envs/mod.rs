@@ -3,6 +3,8 @@
 
 pub mod batch;
 pub mod joystick;
+pub mod joystick_include;
+pub mod layout;
 pub mod pendulum;
 pub mod reference;
 pub mod rng;

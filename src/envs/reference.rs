@@ -12,6 +12,7 @@ use crate::robot::RobotModel;
 use crate::robot::dynamics::{Kinematics, forward_kinematics};
 use crate::sim::Terrain;
 
+use super::layout::{Layout, RowWriter, layouts};
 use super::task::{GeomShape, TaskConfig, Termination, Variant};
 
 /// One env as the task kernel sees it before `post_step`.
@@ -56,9 +57,6 @@ fn wrap(x: f64) -> f64 {
     (x + PI) % (2.0 * PI) - PI
 }
 
-fn nrm(x: f64, lo: f64, hi: f64) -> f64 {
-    2.0 * (x - lo) / (hi - lo) - 1.0
-}
 
 /// Element (row, col) of a rotation matrix.
 fn at(m: &DMat3, row: usize, col: usize) -> f64 {
@@ -190,45 +188,46 @@ pub fn evaluate(
     let terminated = s.failed || up.z < 0.0 || !strict_healthy(config, model, s, &r, vb, gyro);
     let truncated = !terminated && s.step + 1 >= config.episode_length;
 
-    // Observations.
+    // Observations, written through the layout tables.
     let dq: Vec<f64> = (0..nu).map(|k| joint(k).0 - default_q[k]).collect();
     let qd: Vec<f64> = (0..nu).map(|k| joint(k).1).collect();
+    let ranges: Vec<(f64, f64)> = (0..nu).map(|k| joint(k).3).collect();
+    let tables = layouts(config.variant, nu);
     let (obs, privileged, wm_state) = match config.variant {
         Variant::Joystick => {
-            let mut o = Vec::with_capacity(47);
-            o.extend(gb.to_array());
-            o.extend(gyro.to_array());
-            o.extend(c);
-            o.extend([s.phase[0].cos() * moving, s.phase[0].sin() * moving]);
-            o.extend(&dq);
-            o.extend(qd.iter().map(|x| 0.1 * x));
-            o.extend(&s.last_action);
-            let mut p = o.clone();
+            let actor = [
+                ("GRAVITY", gb.to_array().to_vec()),
+                ("GYRO", gyro.to_array().to_vec()),
+                ("COMMAND", c.to_vec()),
+                ("PHASE", vec![s.phase[0].cos() * moving, s.phase[0].sin() * moving]),
+                ("JOINT_POS", dq.clone()),
+                ("JOINT_VEL", qd.clone()),
+                ("LAST_ACTION", s.last_action.clone()),
+            ];
+            let [o, mut p, _] = actor_rows(&tables, &ranges, &actor);
             let r = Readings { gyro, acc, gb, vb, w_world, h, contact, vl, vr, air };
-            r.extend_privileged(&mut p, &dq, &qd, &s.tau);
-            (o, p, Vec::new())
+            r.put_privileged(&mut p, &dq, &qd, &s.tau);
+            (o.finish(), p.finish(), Vec::new())
         }
         _ => {
             let gate = if s.frequency > 1e-8 { moving } else { 0.0 };
-            let mut o = Vec::with_capacity(47);
-            o.extend(gb.to_array());
-            o.extend(gyro.to_array().map(|x| nrm(x, -1.5, 1.5)));
-            for k in 0..nu {
-                let (qk, _, _, (lo, hi)) = joint(k);
-                o.push(nrm(qk, lo - 0.25, hi + 0.25));
+            let q: Vec<f64> = (0..nu).map(|k| joint(k).0).collect();
+            let clock = vec![(2.0 * PI * p_gait).cos() * gate, (2.0 * PI * p_gait).sin() * gate];
+            let actor = [
+                ("GRAVITY", gb.to_array().to_vec()),
+                ("GYRO", gyro.to_array().to_vec()),
+                ("JOINT_POS", q),
+                ("JOINT_VEL", qd.clone()),
+                ("COMMAND", c.to_vec()),
+                ("CLOCK", clock),
+                ("ACTION", s.action.clone()),
+            ];
+            let [o, mut p, mut w] = actor_rows(&tables, &ranges, &actor);
+            for row in [&mut p, &mut w] {
+                row.put("QUAT", &quat).put("BASE_VEL", &vb.to_array()).put("HEIGHT", &[h]);
             }
-            o.extend(qd.iter().map(|&x| nrm(x, -20.0, 20.0)));
-            o.extend(c);
-            o.push((2.0 * PI * p_gait).cos() * gate);
-            o.push((2.0 * PI * p_gait).sin() * gate);
-            o.extend(&s.action);
-            let mut p = o.clone();
-            p.extend(quat);
-            let mut w = p.clone();
-            p.extend([nrm(vb.x, -0.2, 2.5), nrm(vb.y, -0.5, 0.5), nrm(vb.z, -0.5, 1.0), nrm(h, 0.0, 0.8)]);
-            w.extend([nrm(vb.x, -0.2, 2.5), nrm(vb.y, -0.5, 0.5), nrm(vb.z, -0.5, 0.5), nrm(h, 0.0, 0.8)]);
-            w.extend([nrm(p_gait, 0.0, 1.0), nrm(s.frequency, 1.0, 2.0)]);
-            (o, p, w)
+            w.put("GAIT_PROCESS", &[p_gait]).put("GAIT_FREQUENCY", &[s.frequency]);
+            (o.finish(), p.finish(), w.finish())
         }
     };
     TaskOutput { obs, privileged, wm_state, terms: t, reward, terminated, truncated }
@@ -291,21 +290,33 @@ struct Readings {
 }
 
 impl Readings {
-    /// gyro, accelerometer, gravity, velocimeter, world ω, q − q0, q̇, height, τ, contacts, foot
-    /// velocities, air times: the block after the actor row in the joystick layouts.
-    fn extend_privileged(&self, p: &mut Vec<f64>, dq: &[f64], qd: &[f64], tau: &[f64]) {
-        for v in [self.gyro, self.acc, self.gb, self.vb, self.w_world] {
-            p.extend(v.to_array());
-        }
-        p.extend(dq);
-        p.extend(qd);
-        p.push(self.h);
-        p.extend(tau);
-        p.extend(self.contact);
-        p.extend(self.vl.to_array());
-        p.extend(self.vr.to_array());
-        p.extend(self.air);
+    /// The privileged rows' block after the actor copy in the joystick layouts (gyro,
+    /// accelerometer, gravity, velocimeter, world ω, q − q0, q̇, height, τ, contacts, foot
+    /// velocities, air times), by key.
+    fn put_privileged(&self, p: &mut RowWriter<'_>, dq: &[f64], qd: &[f64], tau: &[f64]) {
+        p.put("GYRO", &self.gyro.to_array()).put("ACCEL", &self.acc.to_array()).put("GRAVITY", &self.gb.to_array());
+        p.put("BASE_VEL", &self.vb.to_array()).put("WORLD_ANG_VEL", &self.w_world.to_array());
+        p.put("JOINT_POS", dq).put("JOINT_VEL", qd).put("HEIGHT", &[self.h]).put("TORQUE", tau);
+        p.put("CONTACT", &self.contact).put("FOOT_VEL_LEFT", &self.vl.to_array());
+        p.put("FOOT_VEL_RIGHT", &self.vr.to_array()).put("AIR_TIME", &self.air);
     }
+}
+
+/// Writers of the three rows with the actor fields written: into the actor row by key and into
+/// every row that starts with the actor copy as `ACTOR_<key>`.
+fn actor_rows<'a>(
+    tables: &'a [Layout; 3],
+    ranges: &'a [(f64, f64)],
+    actor: &[(&str, Vec<f64>)],
+) -> [RowWriter<'a>; 3] {
+    let mut rows = tables.each_ref().map(|t| RowWriter::new(t, ranges));
+    for (key, values) in actor {
+        rows[0].put(key, values);
+        for row in rows[1..].iter_mut().filter(|r| !r.is_empty()) {
+            row.put(&format!("ACTOR_{key}"), values);
+        }
+    }
+    rows
 }
 
 fn default_pose(config: &TaskConfig, model: &RobotModel) -> Vec<f64> {
@@ -547,17 +558,21 @@ fn evaluate_playground(
 
     let dq: Vec<f64> = (0..nu).map(|k| joint(k).0 - default_q[k]).collect();
     let qd: Vec<f64> = (0..nu).map(|k| joint(k).1).collect();
-    let mut o = Vec::new();
-    o.extend(vb.to_array());
-    o.extend(gyro.to_array());
-    o.extend(gb.to_array());
-    o.extend(c);
-    o.extend(&dq);
-    o.extend(&qd);
-    o.extend(&s.last_action);
-    o.extend([s.phase[0].cos(), s.phase[1].cos(), s.phase[0].sin(), s.phase[1].sin()]);
-    let mut p = o.clone();
+    let ranges: Vec<(f64, f64)> = (0..nu).map(|k| joint(k).3).collect();
+    let tables = layouts(config.variant, nu);
+    let actor = [
+        ("BASE_VEL", vb.to_array().to_vec()),
+        ("GYRO", gyro.to_array().to_vec()),
+        ("GRAVITY", gb.to_array().to_vec()),
+        ("COMMAND", c.to_vec()),
+        ("JOINT_POS", dq.clone()),
+        ("JOINT_VEL", qd.clone()),
+        ("LAST_ACTION", s.last_action.clone()),
+        ("PHASE", vec![s.phase[0].cos(), s.phase[1].cos(), s.phase[0].sin(), s.phase[1].sin()]),
+    ];
+    let [o, mut p, _] = actor_rows(&tables, &ranges, &actor);
     let r = Readings { gyro, acc, gb, vb, w_world, h, contact, vl, vr, air };
-    r.extend_privileged(&mut p, &dq, &qd, &s.tau);
+    r.put_privileged(&mut p, &dq, &qd, &s.tau);
+    let (o, p) = (o.finish(), p.finish());
     TaskOutput { obs: o, privileged: p, wm_state: Vec::new(), terms: t, reward, terminated, truncated }
 }

@@ -85,6 +85,18 @@ pub enum Variant {
 }
 
 impl Variant {
+    pub const ALL: [Variant; 4] = [Variant::Joystick, Variant::SimFinetune, Variant::T1Joystick, Variant::G1Joystick];
+
+    /// The name of the variant's constant in the task kernel (`VARIANT == VARIANT_SIM_FINETUNE`).
+    pub fn wgsl_name(self) -> &'static str {
+        match self {
+            Variant::Joystick => "VARIANT_LOWDIM_JOYSTICK",
+            Variant::SimFinetune => "VARIANT_SIM_FINETUNE",
+            Variant::T1Joystick => "VARIANT_T1_JOYSTICK",
+            Variant::G1Joystick => "VARIANT_G1_JOYSTICK",
+        }
+    }
+
     /// The Playground layouts (T1Joystick, G1Joystick).
     pub fn is_playground(self) -> bool {
         matches!(self, Variant::T1Joystick | Variant::G1Joystick)
@@ -576,28 +588,24 @@ impl TaskConfig {
     }
 
     /// Observation sizes (actor, privileged, world-model state) for a robot with `nu` actuated
-    /// joints (the low-dim layouts are for 12).
+    /// joints (the low-dim layouts are for 12), from the layout tables (`envs::layout`).
     pub fn dims_for(&self, nu: usize) -> (usize, usize, usize) {
+        let [a, p, w] = super::layout::layouts(self.variant, nu);
+        (a.dim(), p.dim(), w.dim())
+    }
+
+    /// Actuated joints of the task's own robot (T1 23-DoF, G1 29-DoF, the 12-DoF T1 otherwise).
+    pub fn robot_nu(&self) -> usize {
         match self.variant {
-            Variant::Joystick => (47, 109, 0),
-            Variant::SimFinetune => (47, 55, 57),
-            // v, gyro, gravity, command, q - q0, qd, last action, 4 phase features; then gyro,
-            // acc, gravity, v, world ω, q - q0, qd, height, τ, contacts, foot velocities, air.
-            Variant::T1Joystick | Variant::G1Joystick => {
-                let actor = 12 + 3 * nu + 4;
-                (actor, actor + 15 + 3 * nu + 1 + 2 + 6 + 2, 0)
-            }
+            Variant::T1Joystick => 23,
+            Variant::G1Joystick => 29,
+            _ => 12,
         }
     }
 
     /// Observation sizes for the task's own robot (T1 23-DoF: 85/180, G1 29-DoF: 103/216).
     pub fn dims(&self) -> (usize, usize, usize) {
-        let nu = match self.variant {
-            Variant::T1Joystick => 23,
-            Variant::G1Joystick => 29,
-            _ => 12,
-        };
-        self.dims_for(nu)
+        self.dims_for(self.robot_nu())
     }
 
     /// The names of the per-term buffer's entries.
@@ -621,18 +629,24 @@ impl TaskConfig {
     }
 
     /// From a privileged row (noise-free): the command (vx, vy, ωz) and the base's measured
-    /// (vx, vy, ωz) in the IMU frame, for the velocity-tracking error of evaluations.
+    /// (vx, vy, ωz) in the IMU frame, for the velocity-tracking error of evaluations. The
+    /// entries are found through the layout table (normalized entries mapped back).
     pub fn tracking_from_privileged(&self, row: &[f32]) -> ([f64; 3], [f64; 3]) {
-        let g = |i: usize| row.get(i).copied().unwrap_or(0.0) as f64;
-        // Inverse of the finetune layouts' 2 (x − lo)/(hi − lo) − 1.
-        let un = |i: usize, lo: f64, hi: f64| lo + (g(i) + 1.0) * 0.5 * (hi - lo);
-        match self.variant {
-            Variant::Joystick => ([g(6), g(7), g(8)], [g(56), g(57), g(49)]),
-            Variant::SimFinetune => {
-                ([g(30), g(31), g(32)], [un(51, -0.2, 2.5), un(52, -0.5, 0.5), un(5, -1.5, 1.5)])
+        let [_, layout, _] = super::layout::layouts(self.variant, self.robot_nu());
+        let read = |key: &str, i: usize| {
+            let (at, field) = layout.field(key).expect("tracking fields are in every privileged layout");
+            let y = row.get(at + i).copied().unwrap_or(0.0) as f64;
+            match field.entry_bounds(i) {
+                Some([lo, hi]) => super::layout::denormalize(y, lo, hi),
+                None => y,
             }
-            Variant::T1Joystick | Variant::G1Joystick => ([g(9), g(10), g(11)], [g(0), g(1), g(5)]),
-        }
+        };
+        // The noise-free actor copy where it has the velocimeter, else the sensor block.
+        let vel = if layout.field("ACTOR_BASE_VEL").is_some() { "ACTOR_BASE_VEL" } else { "BASE_VEL" };
+        (
+            [0, 1, 2].map(|i| read("ACTOR_COMMAND", i)),
+            [read(vel, 0), read(vel, 1), read("ACTOR_GYRO", 2)],
+        )
     }
 
     /// The Playground settings of a T1Joystick / G1Joystick task.

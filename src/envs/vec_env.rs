@@ -123,7 +123,6 @@ impl VecEnv {
             &sim,
             &config,
             &set,
-            &params,
             &params_buf,
             &TaskBuffers {
                 frames: &frames_buf,

@@ -37,28 +37,43 @@ fn generated_step() -> String {
     lift::sim::codegen::step_env_wgsl(&lift::sim::codegen::Topology::of(&model))
 }
 
-/// The task kernels' generated include, for T1LowDimJoystick on t1_12dof.
-fn generated_kinematics() -> String {
-    let model = lift::robot::RobotModel::load("t1_12dof").unwrap();
-    let config = lift::envs::TaskConfig::preset("t1-lowdim-joystick").unwrap();
+/// The task kernel's generated include of a task preset on its own robot.
+fn generated_task_include(task: &str) -> (String, String) {
+    let config = lift::envs::TaskConfig::preset(task).unwrap();
+    let model = lift::robot::RobotModel::load(&config.robot).unwrap();
     let set = lift::envs::joystick::frames(&model, &config).unwrap();
-    let terrain = lift::sim::Terrain::default();
-    let params =
-        lift::envs::joystick::task_params(&config, &model, &terrain, 1, 0.02, [0.0, 0.0, -9.81]).unwrap();
-    JoystickKernels::generated(&lift::sim::codegen::Topology::of(&model), &config, &set, &params).unwrap()
+    let topology = lift::sim::codegen::Topology::of(&model);
+    let sizes = lift::sim::ModelSizes::of(&model).wgsl();
+    (lift::envs::joystick_include::task_include(&topology, &config, &set, model.nu()).unwrap(), sizes)
+}
+
+/// The joystick kernel is validated once per variant (each includes its own observation and
+/// reward files); the other kernels once, with the T1-12 step body and sizes.
+const JOYSTICK_TASKS: [&str; 4] = ["t1-lowdim-joystick", "t1-lowdim-sim-finetune", "t1-joystick", "g1-joystick"];
+
+fn compose_from_disk_for(path: &str, task: &str) -> String {
+    let root = shader_root();
+    let (include, sizes) = generated_task_include(task);
+    compose_with(path, &|p| match p {
+        StepPhysics::GENERATED => Some(generated_step()),
+        JoystickKernels::GENERATED => Some(include.clone()),
+        "sim/model_sizes.wgsl" if path == JoystickKernels::SHADER => Some(sizes.clone()),
+        _ => std::fs::read_to_string(root.join(p)).ok(),
+    })
+    .unwrap_or_else(|e| panic!("{task}: {e}"))
 }
 
 fn compose_from_disk(path: &str) -> String {
-    let root = shader_root();
-    compose_with(path, &|p| match p {
-        StepPhysics::GENERATED => Some(generated_step()),
-        JoystickKernels::GENERATED => Some(generated_kinematics()),
-        _ => std::fs::read_to_string(root.join(p)).ok(),
-    })
-    .unwrap_or_else(|e| panic!("{e}"))
+    compose_from_disk_for(path, JOYSTICK_TASKS[0])
 }
 
 fn parse(path: &str) -> naga::Module {
+    if path == JoystickKernels::SHADER {
+        for task in &JOYSTICK_TASKS[1..] {
+            let src = compose_from_disk_for(path, task);
+            lift::gpu::validate_wgsl(path, &src).unwrap_or_else(|e| panic!("{task}: {e}"));
+        }
+    }
     let src = compose_from_disk(path);
     lift::gpu::validate_wgsl(path, &src).unwrap_or_else(|e| panic!("{e}"))
 }
@@ -87,7 +102,7 @@ fn all_files() -> Vec<String> {
 /// modules (`common/`) and include-only headers are validated as part of the kernels that
 /// include them. Every other file is a kernel and must validate on its own.
 fn is_module(path: &str) -> bool {
-    path.starts_with("common/") || path == "sim/model_sizes.wgsl"
+    path.starts_with("common/") || path.starts_with("envs/joystick/") || path == "sim/model_sizes.wgsl"
 }
 
 fn all_modules() -> Vec<(String, naga::Module)> {
@@ -102,11 +117,30 @@ fn all_modules() -> Vec<(String, naga::Module)> {
 }
 
 fn includes(path: &str, out: &mut Vec<String>) {
+    if path == JoystickKernels::GENERATED {
+        // The generated include pulls in each variant's files.
+        for task in JOYSTICK_TASKS {
+            for line in generated_task_include(task).0.lines() {
+                if let Some(inc) = line.trim().strip_prefix("//!include ") {
+                    let inc = inc.trim().to_string();
+                    if !out.contains(&inc) {
+                        out.push(inc.clone());
+                        includes(&inc, out);
+                    }
+                }
+            }
+        }
+        return;
+    }
     let text = std::fs::read_to_string(shader_root().join(path)).unwrap();
     for line in text.lines() {
         if let Some(inc) = line.trim().strip_prefix("//!include ") {
             let inc = inc.trim().to_string();
-            if inc == StepPhysics::GENERATED || inc == JoystickKernels::GENERATED {
+            if inc == StepPhysics::GENERATED {
+                continue;
+            }
+            if inc == JoystickKernels::GENERATED {
+                includes(&inc, out);
                 continue;
             }
             if !out.contains(&inc) {

@@ -3,6 +3,7 @@
 mod adapter;
 mod burn_share;
 mod cli_pretrain;
+mod env_layout;
 mod env_playground;
 mod env_tasks;
 mod layout;

@@ -1,0 +1,38 @@
+// Observation rows of T1LowDimSimFinetune (TASKS_REFERENCE.md §2): the actor (47), privileged
+// (55) and world-model (57) rows, every entry mapped 2 (x − lo)/(hi − lo) − 1 with the bounds of
+// the layout table (src/envs/layout.rs; OBS_* / PRIV_* / WM_* offsets and *_LO, *_HI, *_PAD
+// bounds in the generated include). The privileged and world-model rows start with the actor row.
+
+fn write_observation(s: Sensors, noisy: bool) {
+    let c = command();
+    let moving = select(0.0, 1.0, length(c) > 0.01);
+    let f = tget(T_FREQ);
+    let p = tget(T_PHASE);
+    let gate = select(0.0, 1.0, f > 1e-8) * moving;
+    for (var i = 0u; i < 3u; i++) {
+        put3(OBS_GRAVITY + i, s.gb[i]);
+        put3(OBS_GYRO + i, nrm(s.gyro[i], OBS_GYRO_LO, OBS_GYRO_HI));
+        put3(OBS_COMMAND + i, c[i]);
+    }
+    for (var k = 0u; k < NU; k++) {
+        let lo = joints[k].lower - OBS_JOINT_POS_PAD;
+        let hi = joints[k].upper + OBS_JOINT_POS_PAD;
+        put3(OBS_JOINT_POS + k, nrm(jq(k), lo, hi));
+        put3(OBS_JOINT_VEL + k, nrm(jqd(k), OBS_JOINT_VEL_LO, OBS_JOINT_VEL_HI));
+        put3(OBS_ACTION + k, tget(T_LAST_ACT + k));
+    }
+    put3(OBS_CLOCK, cos(2.0 * PI * p) * gate);
+    put3(OBS_CLOCK + 1u, sin(2.0 * PI * p) * gate);
+    for (var k = 0u; k < 4u; k++) {
+        put(PRIV_QUAT + k, s.quat[k]);
+        put(WM_QUAT + k, s.quat[k]);
+    }
+    for (var k = 0u; k < 3u; k++) {
+        put(PRIV_BASE_VEL + k, nrm(s.vb[k], PRIV_BASE_VEL_LO[k], PRIV_BASE_VEL_HI[k]));
+        put(WM_BASE_VEL + k, nrm(s.vb[k], WM_BASE_VEL_LO[k], WM_BASE_VEL_HI[k]));
+    }
+    put(PRIV_HEIGHT, nrm(s.height, PRIV_HEIGHT_LO, PRIV_HEIGHT_HI));
+    put(WM_HEIGHT, nrm(s.height, WM_HEIGHT_LO, WM_HEIGHT_HI));
+    put(WM_GAIT_PROCESS, nrm(p, WM_GAIT_PROCESS_LO, WM_GAIT_PROCESS_HI));
+    put(WM_GAIT_FREQUENCY, nrm(f, WM_GAIT_FREQUENCY_LO, WM_GAIT_FREQUENCY_HI));
+}
