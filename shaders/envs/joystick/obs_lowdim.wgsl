@@ -1,7 +1,7 @@
 // Observation rows of T1LowDimJoystick (TASKS_REFERENCE.md §1; OBS_* / PRIV_* offsets of the
 // layout table, src/envs/layout.rs), into `next` or `cur` per obs_target. The actor row is noisy
 // when `noisy`; the privileged row starts with the same row noise-free.
-//!include envs/joystick/obs_privileged_tail.wgsl
+//!include envs/joystick/obs_joystick_common.wgsl
 
 fn write_observation(s: Sensors, noisy: bool) {
     let c = command();
@@ -27,17 +27,7 @@ fn write_observation(s: Sensors, noisy: bool) {
         put(OBS_PHASE + k, phase[k]);
         put(PRIV_ACTOR_PHASE + k, phase[k]);
     }
-    for (var k = 0u; k < NU; k++) {
-        let u = rand4() * 2.0 - 1.0;
-        let dq = jq(k) - joints[k].default_q;
-        let qd = jqd(k);
-        let la = tget(T_LAST_ACT + k);
-        put(OBS_JOINT_POS + k, dq + nz.z * u.x);
-        put(OBS_JOINT_VEL + k, OBS_JOINT_VEL_SCALE * (qd + nz.w * u.y));
-        put(OBS_LAST_ACTION + k, la);
-        put(PRIV_ACTOR_JOINT_POS + k, dq);
-        put(PRIV_ACTOR_JOINT_VEL + k, PRIV_ACTOR_JOINT_VEL_SCALE * qd);
-        put(PRIV_ACTOR_LAST_ACTION + k, la);
-    }
+    // The actor row scales q̇ (the privileged copy uses the same scale).
+    write_actor_joints(nz, OBS_JOINT_VEL_SCALE);
     write_privileged_tail(s);
 }

@@ -2,7 +2,7 @@
 // offsets of the layout table, src/envs/layout.rs), into `next` or `cur` per obs_target: the
 // actor row (noisy when `noisy`), then the privileged row (the actor row noise-free, then the
 // shared sensor block).
-//!include envs/joystick/obs_privileged_tail.wgsl
+//!include envs/joystick/obs_joystick_common.wgsl
 
 fn write_observation(s: Sensors, noisy: bool) {
     let c = command();
@@ -28,18 +28,7 @@ fn write_observation(s: Sensors, noisy: bool) {
         put(PRIV_ACTOR_GRAVITY + k, s.gb[k]);
         put(PRIV_ACTOR_COMMAND + k, c[k]);
     }
-    for (var k = 0u; k < NU; k++) {
-        let u = rand4() * 2.0 - 1.0;
-        let dq = jq(k) - joints[k].default_q;
-        let qd = jqd(k);
-        let la = tget(T_LAST_ACT + k);
-        put(OBS_JOINT_POS + k, dq + nz.z * u.x);
-        put(OBS_JOINT_VEL + k, qd + nz.w * u.y);
-        put(OBS_LAST_ACTION + k, la);
-        put(PRIV_ACTOR_JOINT_POS + k, dq);
-        put(PRIV_ACTOR_JOINT_VEL + k, qd);
-        put(PRIV_ACTOR_LAST_ACTION + k, la);
-    }
+    write_actor_joints(nz, 1.0);
     let ph = vec2<f32>(tget(T_PHASE), tget(T_PHASE + 1u));
     let feats = vec4<f32>(cos(ph.x), cos(ph.y), sin(ph.x), sin(ph.y));
     for (var k = 0u; k < 4u; k++) {
