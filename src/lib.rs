@@ -1,7 +1,7 @@
 //! lift: a GPU-compute engine for humanoid reinforcement learning (the LIFT pipeline) on wgpu.
 //!
-//! Layers, each using only those below it (DESIGN.md): `envs` → `sim` → `robot`, with `gpu`
-//! under `envs` and `sim`.
+//! Layers, each using only those below it (DESIGN.md): `wm`, `rl` → `envs` → `sim` → `robot`,
+//! with `gpu` under `envs` and `sim`.
 
 pub mod bench;
 pub mod envs;
@@ -10,6 +10,7 @@ pub mod io;
 pub mod rl;
 pub mod robot;
 pub mod sim;
+pub mod wm;
 
 use gpu::layout::{GpuStruct, KernelInfo, StructLayout};
 

@@ -385,6 +385,27 @@ pub fn qdot(model: &RobotModel, q: &[f64], v: &[f64]) -> Vec<f64> {
     out
 }
 
+/// The position half of a semi-implicit Euler step, in place: `q ← q ⊕ h v` (base position by
+/// `v_world`, base quaternion by the exact exponential map of `ω_body`, joints by `q̇`).
+pub fn integrate_positions(model: &RobotModel, q: &mut [f64], v: &[f64], h: f64) {
+    for b in &model.bodies {
+        let (qi, vi) = (b.q_index, b.v_index);
+        if b.joint == JointKind::Free {
+            for k in 0..3 {
+                q[qi + k] += h * v[vi + k];
+            }
+            let qn = crate::robot::spatial::quat_integrate_body(
+                [q[qi + 3], q[qi + 4], q[qi + 5], q[qi + 6]],
+                DVec3::new(v[vi + 3], v[vi + 4], v[vi + 5]),
+                h,
+            );
+            q[qi + 3..qi + 7].copy_from_slice(&qn);
+        } else {
+            q[qi] += h * v[vi];
+        }
+    }
+}
+
 /// Renormalize the base quaternion of `q` in place.
 pub fn normalize_q(model: &RobotModel, q: &mut [f64]) {
     if model.floating() {

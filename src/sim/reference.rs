@@ -3,9 +3,8 @@
 
 use glam::DVec3;
 
-use crate::robot::dynamics::{bias_forces, forward_kinematics, mass_matrix, point_jacobian};
-use crate::robot::spatial::quat_integrate_body;
-use crate::robot::{JointKind, RobotModel};
+use crate::robot::dynamics::{bias_forces, forward_kinematics, integrate_positions, mass_matrix, point_jacobian};
+use crate::robot::RobotModel;
 
 use super::config::SimConfig;
 use super::state::EnvParams;
@@ -231,22 +230,7 @@ impl ReferenceSim {
             self.qacc[i] = (vel[i] - v_prev[i]) / sim_dt;
         }
         self.v = vel;
-        for b in &model.bodies {
-            let (qi, vi) = (b.q_index, b.v_index);
-            if b.joint == JointKind::Free {
-                for k in 0..3 {
-                    self.q[qi + k] += sim_dt * self.v[vi + k];
-                }
-                let qn = quat_integrate_body(
-                    [self.q[qi + 3], self.q[qi + 4], self.q[qi + 5], self.q[qi + 6]],
-                    DVec3::new(self.v[vi + 3], self.v[vi + 4], self.v[vi + 5]),
-                    sim_dt,
-                );
-                self.q[qi + 3..qi + 7].copy_from_slice(&qn);
-            } else {
-                self.q[qi] += sim_dt * self.v[vi];
-            }
-        }
+        integrate_positions(model, &mut self.q, &self.v, sim_dt);
         let ok = self.q.iter().all(|x| x.is_finite() && x.abs() < 1e6)
             && self.v.iter().all(|x| x.is_finite() && x.abs() < cfg.max_speed);
         if !ok {

@@ -14,3 +14,4 @@ mod robot_load;
 mod sim_physics;
 mod sim_reference;
 mod support;
+mod wm_physics;

@@ -1,0 +1,18 @@
+//! The world model (LIFT stage 2, TASKS_REFERENCE.md §4): the codec between a task's
+//! world-model state row and the simulator's generalized state, and the known physics (f64
+//! reference) that the residual network's generalized forces complete (docs/wm.md).
+
+mod codec;
+mod physics;
+
+pub use codec::{Carried, WmCodec, WmState};
+pub use physics::{KnownPhysics, KnownStep, PdLaw, Recompute};
+
+/// Errors of the world model; messages name the task, robot, file or field.
+#[derive(Debug, thiserror::Error)]
+pub enum WmError {
+    #[error("{0}")]
+    Config(String),
+    #[error("world model: {0}")]
+    Numeric(String),
+}
