@@ -3,6 +3,7 @@
 //! reference) that the residual network's generalized forces complete (docs/wm.md).
 
 mod codec;
+pub mod data;
 mod physics;
 
 pub use codec::{Carried, WmCodec, WmState};
@@ -15,4 +16,7 @@ pub enum WmError {
     Config(String),
     #[error("world model: {0}")]
     Numeric(String),
+    /// A transition log that cannot be trained on; names the file and field.
+    #[error("{0}")]
+    Data(String),
 }

@@ -14,4 +14,5 @@ mod robot_load;
 mod sim_physics;
 mod sim_reference;
 mod support;
+mod wm_data;
 mod wm_physics;
