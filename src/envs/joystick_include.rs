@@ -9,10 +9,9 @@ use crate::sim::codegen::{Topology, kinematics_wgsl};
 
 use super::EnvError;
 use super::joystick::{
-    FLAG_DR, FLAG_FIXED_COMMAND, FLAG_FORCE_RESET, FLAG_NOISE, FLAG_PUSH, FLAG_STRICT, FRAME_GEOM,
-    FRAME_IMU, FRAME_LEFT_CONTACT, FRAME_LEFT_FOOT, FRAME_RIGHT_CONTACT, FRAME_RIGHT_FOOT, FRAME_TORSO,
-    FrameSet, JOINT_HIP_ROLL, JOINT_HIP_YAW, JOINT_KNEE, task_flags, task_slot_table, task_slots,
-    touch_groups,
+    FLAG_DR, FLAG_FIXED_COMMAND, FLAG_FORCE_RESET, FLAG_NOISE, FLAG_PUSH, FLAG_STRICT, FRAME_GEOM, FRAME_IMU,
+    FRAME_LEFT_CONTACT, FRAME_LEFT_FOOT, FRAME_RIGHT_CONTACT, FRAME_RIGHT_FOOT, FRAME_TORSO, FrameSet,
+    JOINT_HIP_ROLL, JOINT_HIP_YAW, JOINT_KNEE, task_flags, task_slot_table, task_slots, touch_groups,
 };
 use super::layout::layouts;
 use super::task::{GeomShape, TaskConfig, Variant};
@@ -77,7 +76,11 @@ pub fn constants(config: &TaskConfig, set: &FrameSet, nu: usize) -> String {
     consts(
         &mut out,
         "u32",
-        &[("OBS_DIM", actor.dim() as u32), ("PRIV_DIM", privileged.dim() as u32), ("WM_DIM", wm.dim() as u32)],
+        &[
+            ("OBS_DIM", actor.dim() as u32),
+            ("PRIV_DIM", privileged.dim() as u32),
+            ("WM_DIM", wm.dim() as u32),
+        ],
     );
     out += &actor.wgsl_constants(0);
     out += &privileged.wgsl_constants(actor.dim());
@@ -90,7 +93,12 @@ pub fn constants(config: &TaskConfig, set: &FrameSet, nu: usize) -> String {
 /// The generated include of a task: the constants, `env_kinematics()` of the task's frames, the
 /// per-foot contact forces, the sensor-pair overlap tests (every frame index a constant) and the
 /// includes of the variant's observation writer and reward.
-pub fn task_include(topology: &Topology, config: &TaskConfig, set: &FrameSet, nu: usize) -> Result<String, EnvError> {
+pub fn task_include(
+    topology: &Topology,
+    config: &TaskConfig,
+    set: &FrameSet,
+    nu: usize,
+) -> Result<String, EnvError> {
     let roles = set.roles();
     let mut out = constants(config, set, nu);
     out += "// ---- sensor-frame kinematics (src/sim/codegen) ----\n";
@@ -112,7 +120,9 @@ pub fn task_include(topology: &Topology, config: &TaskConfig, set: &FrameSet, nu
                 let (fa, fb) = (set.geoms[a], set.geoms[b]);
                 let boxed = |f: usize| format!("kin_pos[{f}], kin_rot[{f}], frames[{f}].extent.xyz");
                 let capsule = |f: usize| {
-                    format!("kin_pos[{f}], kin_pos[{f}] + kin_rot[{f}] * frames[{f}].extent.xyz, frames[{f}].extent.w")
+                    format!(
+                        "kin_pos[{f}], kin_pos[{f}] + kin_rot[{f}] * frames[{f}].extent.xyz, frames[{f}].extent.w"
+                    )
                 };
                 match (&pg.geoms[a].shape, &pg.geoms[b].shape) {
                     (GeomShape::Box { .. }, GeomShape::Box { .. }) => {

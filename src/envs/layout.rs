@@ -123,7 +123,9 @@ impl Layout {
             match &f.scale {
                 Scale::Raw => {}
                 Scale::Times(s) => out += &format!("const {p}_{}_SCALE: f32 = {};\n", f.key, wgsl_f32(*s)),
-                Scale::JointRange { pad } => out += &format!("const {p}_{}_PAD: f32 = {};\n", f.key, wgsl_f32(*pad)),
+                Scale::JointRange { pad } => {
+                    out += &format!("const {p}_{}_PAD: f32 = {};\n", f.key, wgsl_f32(*pad))
+                }
                 Scale::Bounds(b) => {
                     // One bound for every entry: a scalar; one per entry: a vector (at most 4).
                     assert!(b.len() == 1 || (b.len() == f.len && f.len <= 4), "{}: bounds", f.key);
@@ -132,7 +134,10 @@ impl Layout {
                         let (ty, value) = if b.len() == 1 {
                             ("f32".to_string(), vals[0].clone())
                         } else {
-                            (format!("vec{}<f32>", b.len()), format!("vec{}<f32>({})", b.len(), vals.join(", ")))
+                            (
+                                format!("vec{}<f32>", b.len()),
+                                format!("vec{}<f32>({})", b.len(), vals.join(", ")),
+                            )
                         };
                         out += &format!("const {p}_{}_{side}: {ty} = {value};\n", f.key);
                     }
@@ -186,7 +191,11 @@ pub fn layouts(variant: Variant, nu: usize) -> [Layout; 3] {
                 Field::new("LAST_ACTION", n, "previous action a_{t−1}"),
             ];
             let privileged = privileged_of(&actor, n);
-            [Layout { row: Row::Actor, fields: actor }, privileged, Layout { row: Row::WorldModel, fields: vec![] }]
+            [
+                Layout { row: Row::Actor, fields: actor },
+                privileged,
+                Layout { row: Row::WorldModel, fields: vec![] },
+            ]
         }
         Variant::T1Joystick | Variant::G1Joystick => {
             let actor = vec![
@@ -200,7 +209,11 @@ pub fn layouts(variant: Variant, nu: usize) -> [Layout; 3] {
                 Field::new("PHASE", 4, "(cos φ_L, cos φ_R, sin φ_L, sin φ_R)"),
             ];
             let privileged = privileged_of(&actor, n);
-            [Layout { row: Row::Actor, fields: actor }, privileged, Layout { row: Row::WorldModel, fields: vec![] }]
+            [
+                Layout { row: Row::Actor, fields: actor },
+                privileged,
+                Layout { row: Row::WorldModel, fields: vec![] },
+            ]
         }
         Variant::SimFinetune => {
             let actor = vec![
@@ -215,8 +228,11 @@ pub fn layouts(variant: Variant, nu: usize) -> [Layout; 3] {
             let tail = |vz_hi: f64| {
                 vec![
                     Field::new("QUAT", 4, "base quaternion (w, x, y, z) (bounds [−1, 1]: stored raw)"),
-                    Field::new("BASE_VEL", 3, "IMU velocimeter, IMU frame")
-                        .scaled(Scale::Bounds(vec![[-0.2, 2.5], [-0.5, 0.5], [-0.5, vz_hi]])),
+                    Field::new("BASE_VEL", 3, "IMU velocimeter, IMU frame").scaled(Scale::Bounds(vec![
+                        [-0.2, 2.5],
+                        [-0.5, 0.5],
+                        [-0.5, vz_hi],
+                    ])),
                     Field::new("HEIGHT", 1, "base height (qpos z)").bounds(0.0, 0.8),
                 ]
             };

@@ -57,7 +57,6 @@ fn wrap(x: f64) -> f64 {
     (x + PI) % (2.0 * PI) - PI
 }
 
-
 /// Element (row, col) of a rotation matrix.
 fn at(m: &DMat3, row: usize, col: usize) -> f64 {
     m.col(col)[row]
@@ -294,7 +293,9 @@ impl Readings {
     /// accelerometer, gravity, velocimeter, world ω, q − q0, q̇, height, τ, contacts, foot
     /// velocities, air times), by key.
     fn put_privileged(&self, p: &mut RowWriter<'_>, dq: &[f64], qd: &[f64], tau: &[f64]) {
-        p.put("GYRO", &self.gyro.to_array()).put("ACCEL", &self.acc.to_array()).put("GRAVITY", &self.gb.to_array());
+        p.put("GYRO", &self.gyro.to_array())
+            .put("ACCEL", &self.acc.to_array())
+            .put("GRAVITY", &self.gb.to_array());
         p.put("BASE_VEL", &self.vb.to_array()).put("WORLD_ANG_VEL", &self.w_world.to_array());
         p.put("JOINT_POS", dq).put("JOINT_VEL", qd).put("HEIGHT", &[self.h]).put("TORQUE", tau);
         p.put("CONTACT", &self.contact).put("FOOT_VEL_LEFT", &self.vl.to_array());

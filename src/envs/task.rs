@@ -85,7 +85,8 @@ pub enum Variant {
 }
 
 impl Variant {
-    pub const ALL: [Variant; 4] = [Variant::Joystick, Variant::SimFinetune, Variant::T1Joystick, Variant::G1Joystick];
+    pub const ALL: [Variant; 4] =
+        [Variant::Joystick, Variant::SimFinetune, Variant::T1Joystick, Variant::G1Joystick];
 
     /// The name of the variant's constant in the task kernel (`VARIANT == VARIANT_SIM_FINETUNE`).
     pub fn wgsl_name(self) -> &'static str {
@@ -643,10 +644,7 @@ impl TaskConfig {
         };
         // The noise-free actor copy where it has the velocimeter, else the sensor block.
         let vel = if layout.field("ACTOR_BASE_VEL").is_some() { "ACTOR_BASE_VEL" } else { "BASE_VEL" };
-        (
-            [0, 1, 2].map(|i| read("ACTOR_COMMAND", i)),
-            [read(vel, 0), read(vel, 1), read("ACTOR_GYRO", 2)],
-        )
+        ([0, 1, 2].map(|i| read("ACTOR_COMMAND", i)), [read(vel, 0), read(vel, 1), read("ACTOR_GYRO", 2)])
     }
 
     /// The Playground settings of a T1Joystick / G1Joystick task.

@@ -3,8 +3,10 @@
 
 use glam::DVec3;
 
-use crate::robot::dynamics::{bias_forces, forward_kinematics, integrate_positions, mass_matrix, point_jacobian};
 use crate::robot::RobotModel;
+use crate::robot::dynamics::{
+    bias_forces, forward_kinematics, integrate_positions, mass_matrix, point_jacobian,
+};
 
 use super::config::SimConfig;
 use super::state::EnvParams;

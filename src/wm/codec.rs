@@ -83,7 +83,10 @@ impl WmCodec {
             )));
         }
         if !model.floating() {
-            return Err(WmError::Config(format!("robot `{}`: the world model needs a floating base", model.name)));
+            return Err(WmError::Config(format!(
+                "robot `{}`: the world model needs a floating base",
+                model.name
+            )));
         }
         let imu = model.frame("imu").ok_or_else(|| {
             WmError::Config(format!("robot `{}`: the world-model codec needs the `imu` site", model.name))
@@ -114,9 +117,7 @@ impl WmCodec {
             gait_frequency: find("GAIT_FREQUENCY")?,
         };
         let bodies: Vec<_> = model.actuated.iter().map(|&b| &model.bodies[b]).collect();
-        let base_xy = model
-            .keyframe(&config.keyframe)
-            .map_or([0.0, 0.0], |k| [k.q[0], k.q[1]]);
+        let base_xy = model.keyframe(&config.keyframe).map_or([0.0, 0.0], |k| [k.q[0], k.q[1]]);
         Ok(Self {
             nq: model.nq,
             nv: model.nv,

@@ -46,38 +46,61 @@ pub fn open_log(dir: &Path, task: &str, state_dim: usize, action_dim: usize) -> 
         return Err(bad(&path, "field `format` is not \"lift transition log 1\""));
     }
     let meta = m.get("meta").ok_or_else(|| bad(&path, "missing field `meta`"))?;
-    let logged_task = meta.get("task").and_then(Value::as_str).ok_or_else(|| bad(&path, "missing field `meta.task`"))?;
+    let logged_task =
+        meta.get("task").and_then(Value::as_str).ok_or_else(|| bad(&path, "missing field `meta.task`"))?;
     if logged_task != task {
-        return Err(bad(&path, format!("field `meta.task` is `{logged_task}`, the world model is for `{task}`")));
+        return Err(bad(
+            &path,
+            format!("field `meta.task` is `{logged_task}`, the world model is for `{task}`"),
+        ));
     }
     let envs = meta.get("envs").and_then(Value::as_u64).filter(|&e| e > 0).ok_or_else(|| {
         bad(&path, "missing or zero field `meta.envs` (needed to find each env's consecutive transitions)")
     })? as usize;
-    let fields = m.get("fields").and_then(Value::as_array).ok_or_else(|| bad(&path, "missing field `fields`"))?;
+    let fields =
+        m.get("fields").and_then(Value::as_array).ok_or_else(|| bad(&path, "missing field `fields`"))?;
     let dim_of = |name: &str| -> Result<usize, WmError> {
-        let f = fields
-            .iter()
-            .find(|f| f.get("name").and_then(Value::as_str) == Some(name))
-            .ok_or_else(|| bad(&path, format!("field `{name}` is not logged (a task with a world-model state logs it)")))?;
+        let f =
+            fields.iter().find(|f| f.get("name").and_then(Value::as_str) == Some(name)).ok_or_else(|| {
+                bad(&path, format!("field `{name}` is not logged (a task with a world-model state logs it)"))
+            })?;
         if f.get("dtype").and_then(Value::as_str) != Some("float32") {
             return Err(bad(&path, format!("field `{name}`: dtype must be float32")));
         }
-        f.get("dim").and_then(Value::as_u64).map(|d| d as usize).ok_or_else(|| bad(&path, format!("field `{name}`: no dim")))
+        f.get("dim")
+            .and_then(Value::as_u64)
+            .map(|d| d as usize)
+            .ok_or_else(|| bad(&path, format!("field `{name}`: no dim")))
     };
-    for (name, want) in [(STATE, state_dim), (NEXT_STATE, state_dim), (ACTION, action_dim), (TERMINATED, 1), (TRUNCATED, 1)] {
+    for (name, want) in
+        [(STATE, state_dim), (NEXT_STATE, state_dim), (ACTION, action_dim), (TERMINATED, 1), (TRUNCATED, 1)]
+    {
         let d = dim_of(name)?;
         if d != want {
-            return Err(bad(&path, format!("field `{name}` has {d} values per row, the world model needs {want}")));
+            return Err(bad(
+                &path,
+                format!("field `{name}` has {d} values per row, the world model needs {want}"),
+            ));
         }
     }
-    let chunks = m.get("chunks").and_then(Value::as_array).ok_or_else(|| bad(&path, "missing field `chunks`"))?;
+    let chunks =
+        m.get("chunks").and_then(Value::as_array).ok_or_else(|| bad(&path, "missing field `chunks`"))?;
     let mut out = Vec::with_capacity(chunks.len());
     for (i, c) in chunks.iter().enumerate() {
-        let name = c.get("dir").and_then(Value::as_str).ok_or_else(|| bad(&path, format!("chunks[{i}]: no `dir`")))?;
+        let name = c
+            .get("dir")
+            .and_then(Value::as_str)
+            .ok_or_else(|| bad(&path, format!("chunks[{i}]: no `dir`")))?;
         if name.contains('/') || name.contains("..") {
-            return Err(bad(&path, format!("chunks[{i}]: `dir` must be a plain directory name, got `{name}`")));
+            return Err(bad(
+                &path,
+                format!("chunks[{i}]: `dir` must be a plain directory name, got `{name}`"),
+            ));
         }
-        let rows = c.get("rows").and_then(Value::as_u64).ok_or_else(|| bad(&path, format!("chunks[{i}]: no `rows`")))?;
+        let rows = c
+            .get("rows")
+            .and_then(Value::as_u64)
+            .ok_or_else(|| bad(&path, format!("chunks[{i}]: no `rows`")))?;
         out.push((name.to_string(), rows as usize));
     }
     let rows = out.iter().map(|c| c.1).sum();
@@ -100,11 +123,17 @@ pub fn read_npy(path: &Path, rows: usize, cols: usize) -> Result<Vec<f32>, WmErr
     let (Some(header), Some(body)) = (header, body) else { return Err(bad(path, "truncated .npy header")) };
     let header = String::from_utf8_lossy(header);
     if !header.contains("'descr': '<f4'") || !header.contains("'fortran_order': False") {
-        return Err(bad(path, format!("expected little-endian float32 in C order, header {}", header.trim())));
+        return Err(bad(
+            path,
+            format!("expected little-endian float32 in C order, header {}", header.trim()),
+        ));
     }
     let shape = format!("'shape': ({rows}, {cols})");
     if !header.contains(&shape) {
-        return Err(bad(path, format!("shape differs from the manifest's ({rows}, {cols}): {}", header.trim())));
+        return Err(bad(
+            path,
+            format!("shape differs from the manifest's ({rows}, {cols}): {}", header.trim()),
+        ));
     }
     if body.len() != 4 * rows * cols {
         return Err(bad(path, format!("truncated: {} data bytes for {rows} × {cols} float32", body.len())));
@@ -210,18 +239,35 @@ impl LogInfo {
         let (sd, ad) = (self.state_dim, self.action_dim);
         let finite = (0..*rows)
             .map(|r| {
-                state[r * sd..(r + 1) * sd].iter().chain(&next_state[r * sd..(r + 1) * sd]).chain(&action[r * ad..(r + 1) * ad])
+                state[r * sd..(r + 1) * sd]
+                    .iter()
+                    .chain(&next_state[r * sd..(r + 1) * sd])
+                    .chain(&action[r * ad..(r + 1) * ad])
                     .all(|x| x.is_finite())
             })
             .collect();
         let done = term.iter().zip(&trunc).map(|(a, b)| *a > 0.5 || *b > 0.5).collect();
-        Ok(Transitions { state_dim: sd, action_dim: ad, envs: self.envs, state, action, next_state, done, finite })
+        Ok(Transitions {
+            state_dim: sd,
+            action_dim: ad,
+            envs: self.envs,
+            state,
+            action,
+            next_state,
+            done,
+            finite,
+        })
     }
 
     /// Every chunk of the log, concatenated (for logs that fit in memory; training on a large
     /// corpus goes chunk by chunk with `read_chunk`).
     pub fn read_all(&self) -> Result<Transitions, WmError> {
-        let mut all = Transitions { state_dim: self.state_dim, action_dim: self.action_dim, envs: self.envs, ..Default::default() };
+        let mut all = Transitions {
+            state_dim: self.state_dim,
+            action_dim: self.action_dim,
+            envs: self.envs,
+            ..Default::default()
+        };
         for i in 0..self.chunks.len() {
             all.append(self.read_chunk(i)?);
         }

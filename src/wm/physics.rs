@@ -45,7 +45,11 @@ impl PdLaw {
             kp: a.iter().map(|x| x.kp).collect(),
             kd: a.iter().map(|x| x.kd).collect(),
             torque_limit: a.iter().map(|x| x.torque_limit).collect(),
-            joint_ranges: model.actuated.iter().map(|&b| model.bodies[b].limit.unwrap_or((-1e3, 1e3))).collect(),
+            joint_ranges: model
+                .actuated
+                .iter()
+                .map(|&b| model.bodies[b].limit.unwrap_or((-1e3, 1e3)))
+                .collect(),
             clip_target: false,
             motor_range: None,
         }

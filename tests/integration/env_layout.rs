@@ -70,7 +70,8 @@ fn docs_show_the_layout_tables() {
         let config = TaskConfig::preset(task).unwrap();
         let model = RobotModel::load(&config.robot).unwrap();
         let want = markdown_for(config.variant, model.nu());
-        let got = docs_block(&docs, task).unwrap_or_else(|| panic!("docs/tasks.md has no layout block for {task}"));
+        let got =
+            docs_block(&docs, task).unwrap_or_else(|| panic!("docs/tasks.md has no layout block for {task}"));
         assert_eq!(
             got.trim(),
             want.trim(),

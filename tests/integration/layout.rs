@@ -49,7 +49,8 @@ fn generated_task_include(task: &str) -> (String, String) {
 
 /// The joystick kernel is validated once per variant (each includes its own observation and
 /// reward files); the other kernels once, with the T1-12 step body and sizes.
-const JOYSTICK_TASKS: [&str; 4] = ["t1-lowdim-joystick", "t1-lowdim-sim-finetune", "t1-joystick", "g1-joystick"];
+const JOYSTICK_TASKS: [&str; 4] =
+    ["t1-lowdim-joystick", "t1-lowdim-sim-finetune", "t1-joystick", "g1-joystick"];
 
 fn compose_from_disk_for(path: &str, task: &str) -> String {
     let root = shader_root();

@@ -59,7 +59,10 @@ fn codec_round_trips_states_and_rows() {
         for (a, b) in back.q.iter().zip(&q).chain(back.v.iter().zip(&v)) {
             assert!((a - b).abs() < 1e-12, "state round trip {a} vs {b}");
         }
-        assert_eq!(back.carried.command.map(|x| (x * 1e9).round()), carried.command.map(|x| (x * 1e9).round()));
+        assert_eq!(
+            back.carried.command.map(|x| (x * 1e9).round()),
+            carried.command.map(|x| (x * 1e9).round())
+        );
         assert!((back.carried.phase - carried.phase).abs() < 1e-12);
         let again = codec.encode(&back);
         for (a, b) in again.iter().zip(&row) {
@@ -120,7 +123,8 @@ fn known_physics_without_residual_is_the_simulator_in_free_flight() {
         assert!(!reference.failed);
         assert!(reference.contact_force.iter().all(|f| f.length() == 0.0), "free flight has no contacts");
         let out = physics.step(&q, &v, &action, &zero, Recompute::EverySubstep).unwrap();
-        let err = out.q.iter().zip(&reference.q).chain(out.v.iter().zip(&reference.v)).map(|(a, b)| (a - b).abs());
+        let err =
+            out.q.iter().zip(&reference.q).chain(out.v.iter().zip(&reference.v)).map(|(a, b)| (a - b).abs());
         let err = err.fold(0.0, f64::max);
         assert!(err < 1e-9, "trial {trial}: known physics vs the simulator reference: {err}");
         for (t, r) in out.tau.iter().zip(&reference.actuator_force) {
@@ -138,7 +142,8 @@ fn once_per_step_differs_from_per_substep_at_second_order() {
     let action = vec![0.2; model.nu()];
     let gap = |h: f64| {
         let p = KnownPhysics { sim_dt: h, ..physics.clone() };
-        let every = p.step(&q, &v, &action, &vec![vec![0.0; model.nv]; p.substeps], Recompute::EverySubstep).unwrap();
+        let every =
+            p.step(&q, &v, &action, &vec![vec![0.0; model.nv]; p.substeps], Recompute::EverySubstep).unwrap();
         let once = p.step(&q, &v, &action, &[vec![0.0; model.nv]], Recompute::OncePerStep).unwrap();
         every.v.iter().zip(&once.v).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
     };
