@@ -7,7 +7,7 @@ pub mod data;
 mod physics;
 
 pub use codec::{Carried, WmCodec, WmState};
-pub use physics::{KnownPhysics, KnownStep, PdLaw, Recompute};
+pub use physics::{Held, KnownPhysics, KnownStep, PdLaw, Recompute, StepGrads, quat_integrate_vjp};
 
 /// Errors of the world model; messages name the task, robot, file or field.
 #[derive(Debug, thiserror::Error)]

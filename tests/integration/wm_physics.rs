@@ -155,3 +155,79 @@ fn once_per_step_differs_from_per_substep_at_second_order() {
     let ratio = g1 / g2;
     assert!(ratio > 3.5, "gap ratio {ratio} ({g1} vs {g2})");
 }
+
+#[test]
+fn step_vjp_matches_central_differences_with_m_and_b_held() {
+    let (config, _) = finetune();
+    let (model, mut physics, _, _) = free_flight();
+    // Also exercise the optional clips (target to the joint range, a motor range).
+    physics.pd.clip_target = true;
+    physics.pd.motor_range = Some(vec![30.0; model.nu()]);
+    let mut rng = Rng::new(21);
+    for trial in 0..4 {
+        let (q, v) = random_state(&model, &config, &mut rng, 1.0);
+        let action: Vec<f64> = (0..model.nu()).map(|_| rng.uniform(-1.2, 1.2)).collect();
+        let force: Vec<f64> = (0..model.nv).map(|_| rng.uniform(-20.0, 20.0)).collect();
+        let gq: Vec<f64> = (0..model.nq).map(|_| rng.uniform(-1.0, 1.0)).collect();
+        let gv: Vec<f64> = (0..model.nv).map(|_| rng.uniform(-1.0, 1.0)).collect();
+        let held = physics.hold(&q, &v).unwrap();
+        let loss = |q: &[f64], v: &[f64], a: &[f64], f: &[f64]| {
+            let (qn, vn) = physics.substeps_held(&held, q, v, a, f).pop().unwrap();
+            qn.iter().zip(&gq).map(|(x, g)| x * g).sum::<f64>()
+                + vn.iter().zip(&gv).map(|(x, g)| x * g).sum::<f64>()
+        };
+        let g = physics.step_vjp(&held, &q, &v, &action, &force, &gq, &gv);
+        let eps = 1e-6;
+        let check = |name: &str, x: &[f64], analytic: &[f64], f: &dyn Fn(&[f64]) -> f64| {
+            for i in 0..x.len() {
+                let (mut hi, mut lo) = (x.to_vec(), x.to_vec());
+                hi[i] += eps;
+                lo[i] -= eps;
+                let fd = (f(&hi) - f(&lo)) / (2.0 * eps);
+                let tol = 1e-5 * (1.0 + fd.abs());
+                assert!(
+                    (fd - analytic[i]).abs() < tol,
+                    "trial {trial}: d/d{name}[{i}]: analytic {} vs fd {fd}",
+                    analytic[i]
+                );
+            }
+        };
+        check("q", &q, &g.q, &|x| loss(x, &v, &action, &force));
+        check("v", &v, &g.v, &|x| loss(&q, x, &action, &force));
+        check("action", &action, &g.action, &|x| loss(&q, &v, x, &force));
+        check("force", &force, &g.force, &|x| loss(&q, &v, &action, x));
+    }
+}
+
+#[test]
+fn quaternion_integration_vjp_matches_differences_at_small_and_large_rates() {
+    let mut rng = Rng::new(8);
+    for scale in [1e-8, 1e-3, 1.0, 30.0] {
+        let n0 =
+            [rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)];
+        let w0 =
+            [scale * rng.uniform(-1.0, 1.0), scale * rng.uniform(-1.0, 1.0), scale * rng.uniform(-1.0, 1.0)];
+        let gy =
+            [rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)];
+        let f = |n: [f64; 4], w: [f64; 3]| {
+            let y = lift::robot::spatial::quat_integrate_body(n, glam::DVec3::from_array(w), 0.002);
+            y.iter().zip(&gy).map(|(a, b)| a * b).sum::<f64>()
+        };
+        let (gn, gw) = lift::wm::quat_integrate_vjp(n0, w0, 0.002, gy);
+        let eps = 1e-6;
+        for i in 0..4 {
+            let (mut a, mut b) = (n0, n0);
+            a[i] += eps;
+            b[i] -= eps;
+            let fd = (f(a, w0) - f(b, w0)) / (2.0 * eps);
+            assert!((fd - gn[i]).abs() < 1e-6 * (1.0 + fd.abs()), "|ω| ~ {scale}: dn[{i}] {} vs {fd}", gn[i]);
+        }
+        for i in 0..3 {
+            let (mut a, mut b) = (w0, w0);
+            a[i] += eps;
+            b[i] -= eps;
+            let fd = (f(n0, a) - f(n0, b)) / (2.0 * eps);
+            assert!((fd - gw[i]).abs() < 1e-6 * (1.0 + fd.abs()), "|ω| ~ {scale}: dω[{i}] {} vs {fd}", gw[i]);
+        }
+    }
+}
