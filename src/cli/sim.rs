@@ -28,7 +28,7 @@ pub enum SimCommand {
         /// one repeats when there are fewer than --steps).
         #[arg(long, default_value = "zero")]
         actions: String,
-        /// Heightfield terrain (random rough patch) instead of the plane.
+        /// The rough tasks' heightfield terrain (seed 1) instead of the plane.
         #[arg(long)]
         rough: bool,
         #[arg(long)]
@@ -103,7 +103,7 @@ pub fn run(adapter: &str, cmd: SimCommand) -> Result<()> {
             .collect::<Result<_>>()?
     };
     let ctx = super::context(adapter)?;
-    let terrain = if rough { Terrain::rough(101, 0.1, 0.05, 1) } else { Terrain::default() };
+    let terrain = if rough { Terrain::playground_rough(1) } else { Terrain::default() };
     let config = SimConfig::default();
     let sim = Simulator::new(&ctx, model.clone(), config.clone(), terrain, envs)?;
     sim.reset_all_to(&ctx, &q0)?;

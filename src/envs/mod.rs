@@ -8,13 +8,14 @@ pub mod reference;
 pub mod rng;
 pub mod task;
 mod vec_env;
+mod vec_env_batch;
 
-pub use batch::{BatchEnv, StepRows};
+pub use batch::{BatchEnv, StepRows, StepTensors, host_tensor};
 pub use task::{
     CommandMode, GeomShape, PLAYGROUND_TERMS, PlaygroundConfig, REWARD_TERMS, SensorGeom, TASKS, TaskConfig,
     Termination, TerrainKind, Variant,
 };
-pub use vec_env::{EnvStep, VecEnv, rough_terrain};
+pub use vec_env::{EnvStep, VecEnv};
 
 /// Errors of task setup and use; each names the task, field, file or flag at fault.
 #[derive(Debug, thiserror::Error)]

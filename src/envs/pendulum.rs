@@ -10,6 +10,7 @@ use crate::gpu::{Binding, ComputeKernel, GpuBuffer, GpuContext, uniform_buffer, 
 use crate::gpu_struct;
 
 use super::EnvError;
+use super::batch::{BatchEnv, StepRows, read_step};
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
@@ -66,7 +67,7 @@ impl PendulumEnv {
 
     pub fn new(ctx: &GpuContext, num_envs: usize) -> Result<Self, EnvError> {
         if num_envs == 0 {
-            return Err(EnvError::Config("--envs must be >= 1".into()));
+            return Err(EnvError::Config("pendulum: num_envs must be >= 1".into()));
         }
         let n = num_envs;
         let params = PendulumParams {
@@ -149,6 +150,34 @@ impl PendulumEnv {
             s[n + e] = x[1];
         }
         Ok(self.state.write(ctx, &s)?)
+    }
+}
+
+impl BatchEnv for PendulumEnv {
+    fn num_envs(&self) -> usize {
+        self.num_envs
+    }
+
+    fn dims(&self) -> (usize, usize, usize) {
+        (Self::OBS, Self::OBS, 1)
+    }
+
+    fn reset(&mut self, ctx: &GpuContext, seed: u32) -> Result<(), EnvError> {
+        PendulumEnv::reset(self, ctx, seed)
+    }
+
+    fn current(&self, ctx: &GpuContext) -> Result<(Vec<f32>, Vec<f32>), EnvError> {
+        let cur = self.cur.read(ctx)?;
+        Ok((cur.clone(), cur))
+    }
+
+    fn step_rows(&mut self, ctx: &GpuContext, actions: &[f32]) -> Result<StepRows, EnvError> {
+        self.step(ctx, actions)?;
+        // The pendulum's rows are its observation only; the critic sees the same.
+        let mut r = read_step(ctx, &self.cur, &self.final_obs, &self.rdone, Self::OBS, Self::OBS, 0)?;
+        r.privileged = r.obs.clone();
+        r.next_privileged = r.next_obs.clone();
+        Ok(r)
     }
 }
 

@@ -14,12 +14,6 @@ use super::joystick::{
 };
 use super::task::{TaskConfig, TerrainKind};
 
-/// The rough terrain of the rough variants: a 10 m × 10 m patch of 0.05 m cells with bumps of up
-/// to 0.05 m (Playground's rough scene: 10 × 10 m heightfield, 0.05 m height scale).
-pub fn rough_terrain(seed: u64) -> Terrain {
-    Terrain::rough(201, 0.05, 0.05, seed)
-}
-
 /// Everything the kernels wrote for one env after a step (see `VecEnv::read`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct EnvStep {
@@ -69,10 +63,31 @@ pub struct VecEnv {
 }
 
 impl VecEnv {
+    /// `num_envs` envs of the task `config` with the task's default simulator settings
+    /// (`default_sim`).
     pub fn new(ctx: &GpuContext, config: TaskConfig, num_envs: usize) -> Result<Self, EnvError> {
+        let sim_config = Self::default_sim(&config);
+        Self::with_sim(ctx, config, sim_config, num_envs)
+    }
+
+    /// The simulator settings a task runs with unless told otherwise: `SimConfig`'s defaults
+    /// with the floor friction of the task (`nominal_friction`).
+    pub fn default_sim(config: &TaskConfig) -> SimConfig {
+        SimConfig { friction: config.nominal_friction, ..SimConfig::default() }
+    }
+
+    /// `num_envs` envs of the task `config` stepped with the simulator settings `sim_config`
+    /// (validated).
+    pub fn with_sim(
+        ctx: &GpuContext,
+        config: TaskConfig,
+        sim_config: SimConfig,
+        num_envs: usize,
+    ) -> Result<Self, EnvError> {
         config.validate()?;
+        sim_config.validate().map_err(|e| EnvError::Config(format!("task `{}`: {e}", config.name)))?;
         if num_envs == 0 {
-            return Err(EnvError::Config("--envs must be >= 1".into()));
+            return Err(EnvError::Config(format!("task `{}`: num_envs must be >= 1", config.name)));
         }
         let model = RobotModel::load(&config.robot)?;
         if !model.floating() || (!config.variant.is_playground() && model.nu() != 12) {
@@ -96,9 +111,8 @@ impl VecEnv {
         let default_q: Vec<f64> = model.actuated_q_indices().iter().map(|&i| home.q[i]).collect();
         let terrain = match config.terrain {
             TerrainKind::Flat => Terrain::default(),
-            TerrainKind::Rough => rough_terrain(config.terrain_seed),
+            TerrainKind::Rough => Terrain::playground_rough(config.terrain_seed),
         };
-        let sim_config = SimConfig { friction: config.nominal_friction, ..SimConfig::default() };
         let set = frames(&model, &config)?;
         let joints = joint_params(&model, &config, &default_q)?;
         let params =

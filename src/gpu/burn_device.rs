@@ -14,7 +14,7 @@ use serde::Serialize;
 
 use super::{GpuContext, GpuError};
 
-/// `--train-backend`: which burn backend trains the networks.
+/// Which burn backend trains the networks (as asked: `auto` picks by adapter).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum TrainBackendChoice {
@@ -35,14 +35,14 @@ impl FromStr for TrainBackendChoice {
             "flex" => Ok(Self::Flex),
             "ndarray" => Ok(Self::Ndarray),
             other => Err(GpuError::Burn(format!(
-                "--train-backend: unknown value `{other}` (expected auto, wgpu, flex or ndarray)"
+                "training backend: unknown value `{other}` (expected auto, wgpu, flex or ndarray)"
             ))),
         }
     }
 }
 
 /// The burn backend actually used.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum TrainBackend {
     /// burn's wgpu backend on the shared device (no host copies between sim and networks).

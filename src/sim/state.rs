@@ -92,7 +92,7 @@ impl SimState {
         nominal: &EnvParams,
     ) -> Result<Self, GpuError> {
         if num_envs == 0 {
-            return Err(GpuError::Buffer { label: "sim state".into(), what: "--envs must be >= 1".into() });
+            return Err(GpuError::Buffer { label: "sim state".into(), what: "num_envs must be >= 1".into() });
         }
         let n = num_envs;
         let mut params = vec![0f32; sizes.nparam() * n];

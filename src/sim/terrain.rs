@@ -45,6 +45,13 @@ impl Terrain {
         Terrain::Heightfield { nx: n, ny: n, cell, origin: [-half, -half], base: 0.0, heights }
     }
 
+    /// The rough terrain of the tasks' rough variants (MuJoCo Playground's rough scene): a
+    /// 10 m × 10 m patch of 201 × 201 samples 0.05 m apart with bumps of up to 0.05 m, from
+    /// `seed`.
+    pub fn playground_rough(seed: u64) -> Self {
+        Self::rough(201, 0.05, 0.05, seed)
+    }
+
     /// Height and unit normal at (x, y), with the kernel's formulas (f64).
     pub fn height_normal(&self, x: f64, y: f64) -> (f64, DVec3) {
         match self {
