@@ -1,6 +1,7 @@
 //! Command tree (clap derive). Each subcommand turns its flags into plain options and calls the
 //! library; output is human-readable text or, with `--json`, one JSON document on stdout.
 
+mod bench;
 mod env;
 mod info;
 mod model;
@@ -32,7 +33,7 @@ pub enum Command {
     },
     /// Throughput benchmarks; each prints one JSON object.
     #[command(subcommand)]
-    Bench(BenchCommand),
+    Bench(bench::BenchCommand),
     /// Robot models: inspect and evaluate the reference dynamics.
     #[command(subcommand)]
     Model(model::ModelCommand),
@@ -47,93 +48,6 @@ pub enum Command {
     /// Evaluate a pretraining run's checkpoint: deterministic actions, one episode per env;
     /// return, episode length, terminations, velocity-tracking error (JSON on stdout).
     Eval(pretrain::EvalArgs),
-}
-
-#[derive(Subcommand, Debug)]
-pub enum BenchCommand {
-    /// Batched body-frame quaternion integration (the smoke kernel).
-    Quat {
-        /// Number of quaternions.
-        #[arg(long, default_value_t = 1 << 20)]
-        n: usize,
-        /// Integration steps per dispatch.
-        #[arg(long, default_value_t = 10)]
-        steps: u32,
-        /// Timed dispatches.
-        #[arg(long, default_value_t = 20)]
-        reps: usize,
-    },
-    /// Task env-steps/s (simulator + observations, rewards, resets) next to the bare simulator.
-    Env {
-        /// Task name (`lift env list`).
-        task: String,
-        /// Comma-separated env counts.
-        #[arg(long, default_value = "1024", value_delimiter = ',')]
-        envs: Vec<usize>,
-        /// Timed control steps per repetition.
-        #[arg(long, default_value_t = 50)]
-        steps: usize,
-        /// Repetitions (task and simulator alternated; the fastest of each is reported).
-        #[arg(long, default_value_t = 5)]
-        reps: usize,
-    },
-    /// Seconds per AdamW update of a critic-sized MLP on each burn backend (backend choice).
-    Train {
-        /// Comma-separated backends: wgpu, flex, ndarray.
-        #[arg(long, default_value = "flex,ndarray", value_delimiter = ',')]
-        backends: Vec<String>,
-        #[arg(long, default_value_t = 1024)]
-        batch: usize,
-        /// Layer sizes, input first (default: the paper's critic on T1LowDim, 109 + 12 inputs).
-        #[arg(long, default_value = "121,1024,512,256,1", value_delimiter = ',')]
-        sizes: Vec<usize>,
-        #[arg(long, default_value_t = 20)]
-        updates: usize,
-    },
-    /// Full SAC gradient updates/s (critics, actor, α, targets) for a task's sizes.
-    Sac {
-        /// Minibatch rows.
-        #[arg(long, default_value_t = 1024)]
-        batch: usize,
-        /// Networks: `paper` (actor 512-256-128, critics 1024-512-256) or comma-separated
-        /// hidden sizes used for both, e.g. 256,256.
-        #[arg(long, default_value = "paper")]
-        nets: String,
-        /// Task whose observation, privileged and action sizes set the input and output layers.
-        #[arg(long, default_value = "t1-lowdim-joystick")]
-        task: String,
-        /// Backend: auto (wgpu on a GPU, flex on the CPU adapter), wgpu, flex, ndarray.
-        #[arg(long, default_value = "auto")]
-        backend: String,
-        #[arg(long, default_value_t = 20)]
-        updates: usize,
-        #[arg(long, default_value_t = 3)]
-        warmup: usize,
-    },
-    /// The training loop's data path per env step: host rows (read back, uploaded to burn's
-    /// CPU backend) against device tensors (burn's wgpu backend on the simulator's device).
-    Datapath {
-        #[arg(long, default_value = "t1-lowdim-joystick")]
-        task: String,
-        #[arg(long, default_value_t = 1024)]
-        envs: usize,
-        #[arg(long, default_value_t = 50)]
-        steps: usize,
-        /// Skip the device path (e.g. where burn's wgpu backend is not wanted on the adapter).
-        #[arg(long)]
-        host_only: bool,
-    },
-    /// Simulator env-steps/s and physics-steps/s for a robot at several env counts.
-    Sim {
-        /// Built-in robot or sidecar path.
-        robot: String,
-        /// Comma-separated env counts.
-        #[arg(long, default_value = "1,64,1024,4096,8192", value_delimiter = ',')]
-        envs: Vec<usize>,
-        /// Timed control steps per env count.
-        #[arg(long, default_value_t = 50)]
-        steps: usize,
-    },
 }
 
 /// Write `body` to `path` atomically (temporary file + rename): an interrupted run never
@@ -152,129 +66,7 @@ pub fn run() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Info { json } => info::run(&cli.adapter, json),
-        Command::Bench(BenchCommand::Quat { n, steps, reps }) => {
-            if n == 0 || reps == 0 || steps == 0 {
-                anyhow::bail!("--n, --steps and --reps must be positive");
-            }
-            let ctx = context(&cli.adapter)?;
-            let report = lift::bench::integrate_quat(&ctx, n, steps, reps).context("bench quat")?;
-            println!("{}", serde_json::to_string_pretty(&report)?);
-            Ok(())
-        }
-        Command::Bench(BenchCommand::Sim { robot, envs, steps }) => {
-            let model = lift::robot::RobotModel::load(&robot)?;
-            let ctx = context(&cli.adapter)?;
-            let config = lift::sim::SimConfig::default();
-            let mut reports = Vec::new();
-            for n in envs {
-                if n == 0 || steps == 0 {
-                    anyhow::bail!("--envs and --steps must be positive");
-                }
-                let r = lift::bench::sim(&ctx, &model, &config, n, steps)
-                    .with_context(|| format!("bench sim at {n} envs"))?;
-                eprintln!("{n:>6} envs: {:>12.0} env-steps/s", r.items_per_second);
-                reports.push(r);
-            }
-            println!("{}", serde_json::to_string_pretty(&reports)?);
-            Ok(())
-        }
-        Command::Bench(BenchCommand::Train { backends, batch, sizes, updates }) => {
-            if sizes.len() < 2 || sizes.contains(&0) || batch == 0 || updates == 0 {
-                anyhow::bail!(
-                    "--sizes needs at least two positive sizes; --batch and --updates must be positive"
-                );
-            }
-            let ctx = context(&cli.adapter)?;
-            let mut out = Vec::new();
-            for b in backends {
-                let backend = match b.parse::<lift::gpu::TrainBackendChoice>()? {
-                    lift::gpu::TrainBackendChoice::Auto => {
-                        lift::gpu::TrainBackend::resolve(Default::default(), &ctx)
-                    }
-                    lift::gpu::TrainBackendChoice::Wgpu => lift::gpu::TrainBackend::Wgpu,
-                    lift::gpu::TrainBackendChoice::Flex => lift::gpu::TrainBackend::Flex,
-                    lift::gpu::TrainBackendChoice::Ndarray => lift::gpu::TrainBackend::Ndarray,
-                };
-                let device = ctx.train_device(backend)?;
-                let (secs, loss) = lift::rl::train_probe::time_updates(&device, &sizes, batch, 3, updates);
-                eprintln!(
-                    "{backend}: {:.1} ms per update ({:.1} updates/s), final loss {loss:.4}",
-                    secs * 1e3,
-                    1.0 / secs
-                );
-                out.push(serde_json::json!({
-                    "bench": "train_probe", "backend": backend.to_string(), "adapter": ctx.summary.name,
-                    "batch": batch, "sizes": sizes, "seconds_per_update": secs, "updates_per_second": 1.0 / secs,
-                }));
-            }
-            println!("{}", serde_json::to_string_pretty(&out)?);
-            Ok(())
-        }
-        Command::Bench(BenchCommand::Sac { batch, nets, task, backend, updates, warmup }) => {
-            if batch == 0 || updates == 0 {
-                anyhow::bail!("--batch and --updates must be positive");
-            }
-            let (actor, critic) = if nets == "paper" {
-                (vec![512, 256, 128], vec![1024, 512, 256])
-            } else {
-                let h = nets
-                    .split(',')
-                    .map(|x| x.trim().parse::<usize>().ok().filter(|v| *v > 0))
-                    .collect::<Option<Vec<_>>>()
-                    .with_context(|| {
-                        format!("--nets `{nets}`: expected `paper` or positive sizes like 256,256")
-                    })?;
-                (h.clone(), h)
-            };
-            let config = lift::envs::TaskConfig::preset(&task)?;
-            let (o, p, _) = config.dims();
-            let a = match config.variant {
-                lift::envs::Variant::T1Joystick => 23,
-                lift::envs::Variant::G1Joystick => 29,
-                _ => 12,
-            };
-            let ctx = context(&cli.adapter)?;
-            let backend = lift::gpu::TrainBackend::resolve(backend.parse()?, &ctx);
-            let device = ctx.train_device(backend)?;
-            let (_, mut sac) = lift::rl::presets::preset(lift::rl::presets::for_task(&task))
-                .with_context(|| format!("no preset for task `{task}`"))?;
-            sac.sac.actor_hidden = actor.clone();
-            sac.sac.critic_hidden = critic.clone();
-            sac.sac.batch = batch;
-            let secs = lift::rl::train_probe::time_sac_updates(&device, &sac.sac, (o, p, a), warmup, updates);
-            eprintln!("{backend}: {:.1} ms per SAC update ({:.2} updates/s)", secs * 1e3, 1.0 / secs);
-            let out = serde_json::json!({
-                "bench": "sac_update", "backend": backend.to_string(), "adapter": ctx.summary.name,
-                "task": task, "dims": {"obs": o, "privileged": p, "action": a},
-                "actor_hidden": actor, "critic_hidden": critic, "batch": batch, "updates": updates,
-                "seconds_per_update": secs, "updates_per_second": 1.0 / secs,
-            });
-            println!("{}", serde_json::to_string_pretty(&out)?);
-            Ok(())
-        }
-        Command::Bench(BenchCommand::Datapath { task, envs, steps, host_only }) => {
-            if envs == 0 || steps == 0 {
-                anyhow::bail!("--envs and --steps must be positive");
-            }
-            let ctx = context(&cli.adapter)?;
-            let config = lift::envs::TaskConfig::preset(&task)?;
-            let rows = lift::bench::data_path(&ctx, &config, envs, steps, !host_only)?;
-            let mut out = Vec::new();
-            for (path, secs) in rows {
-                eprintln!(
-                    "{path:>16}: {:.2} ms per env step ({:.0} env-steps/s)",
-                    secs * 1e3,
-                    envs as f64 / secs
-                );
-                out.push(serde_json::json!({ "bench": "data_path", "path": path, "task": task, "envs": envs,
-                    "adapter": ctx.summary.name, "seconds_per_step": secs, "env_steps_per_second": envs as f64 / secs }));
-            }
-            println!("{}", serde_json::to_string_pretty(&out)?);
-            Ok(())
-        }
-        Command::Bench(BenchCommand::Env { task, envs, steps, reps }) => {
-            env::bench(&cli.adapter, &task, &envs, steps, reps)
-        }
+        Command::Bench(cmd) => bench::run(&cli.adapter, cmd),
         Command::Env(cmd) => env::run(&cli.adapter, cmd),
         Command::Pretrain(args) => pretrain::run(&cli.adapter, args),
         Command::Eval(args) => pretrain::eval(&cli.adapter, args),
