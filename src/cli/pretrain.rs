@@ -1,19 +1,16 @@
 //! `lift pretrain`: SAC on a task with a preset from the paper's table, progress on stderr and
 //! JSONL metrics in the run directory.
 
-use std::io::Write;
-
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
 use lift::envs::pendulum::PendulumEnv;
-use lift::envs::{BatchEnv, TaskConfig, VecEnv};
-use lift::gpu::{TrainBackend, TrainBackendChoice};
-use lift::rl::checkpoint;
-use lift::rl::overrides::Overrides;
-use lift::rl::presets::{PRESETS, for_task, preset};
-use lift::rl::train::{CheckpointPlan, EvalPlan, EvalReport, Learner, Progress, evaluate, log_fields, train};
-use lift::rl::translog::TransitionLog;
+use lift::envs::{BatchEnv, VecEnv};
+use lift::gpu::{GpuContext, TrainBackend};
+use lift::rl::{
+    CheckpointPlan, EvalPlan, EvalReport, Overrides, Progress, RlError, RunConfig, RunDir, RunError,
+    RunRequest, TransitionLog, checkpoint, evaluate, log_fields, task_settings, train,
+};
 
 use super::context;
 
@@ -40,8 +37,8 @@ pub struct PretrainArgs {
     /// .npy chunks with a manifest.json in this directory, for world-model pretraining.
     #[arg(long)]
     log_transitions: Option<std::path::PathBuf>,
-    /// Continue the run in this directory from its checkpoint (its config; --steps is the new
-    /// total). A missing, corrupt or mismatched checkpoint is an error.
+    /// Continue the run in this directory from its checkpoint (its config.json; --steps is the
+    /// new total). A missing, corrupt or mismatched checkpoint or config is an error.
     #[arg(long)]
     resume: Option<std::path::PathBuf>,
     /// Checkpoint every this many batched env steps (and at the end) into --out/checkpoint.
@@ -50,7 +47,7 @@ pub struct PretrainArgs {
     /// Training backend: auto (wgpu on a GPU, flex on the CPU adapter), wgpu, flex, ndarray.
     #[arg(long, default_value = "auto")]
     backend: String,
-    /// TOML overrides of the preset: [train] (and [train.sac]), [task], envs (docs/rl.md).
+    /// TOML overrides of the preset: [train] (and [train.sac]), [task], [sim], envs (docs/rl.md).
     /// Flags given on the command line win over the file.
     #[arg(long)]
     config: Option<std::path::PathBuf>,
@@ -58,9 +55,9 @@ pub struct PretrainArgs {
     /// steps and at the end; 0: only at the end.
     #[arg(long, default_value_t = 50)]
     eval_every: usize,
-    /// Envs of each evaluation.
-    #[arg(long, default_value_t = 1024)]
-    eval_envs: usize,
+    /// Envs of each evaluation (default: 32 for the pendulum, 1024 for the humanoid tasks).
+    #[arg(long)]
+    eval_envs: Option<usize>,
 }
 
 /// One line for an evaluation report.
@@ -78,88 +75,51 @@ pub fn eval_line(r: &EvalReport) -> String {
     )
 }
 
-#[allow(clippy::too_many_arguments)]
+/// Train on `env` (evaluating on `eval_env`) into `run`, from its checkpoint when `resume`.
 fn run_on<E: BatchEnv>(
-    ctx: &lift::gpu::GpuContext,
+    ctx: &GpuContext,
     env: &mut E,
     eval_env: &mut E,
+    run: &RunDir,
+    config: &RunConfig,
     args: &PretrainArgs,
-    mut config: lift::rl::train::TrainConfig,
-    task_json: serde_json::Value,
-    max_episode: usize,
 ) -> Result<()> {
     let n = env.num_envs();
-    let backend = TrainBackend::resolve(args.backend.parse::<TrainBackendChoice>()?, ctx);
-    let device = ctx.train_device(backend)?;
-    let (mut learner, start) = match &args.resume {
-        Some(dir) => {
-            let (l, st) = checkpoint::load(dir, env.dims(), &device)
-                .with_context(|| format!("--resume {}", dir.display()))?;
-            if st.task != args.task {
-                bail!(
-                    "--resume {}: the checkpoint is of task `{}`, not `{}`",
-                    dir.display(),
-                    st.task,
-                    args.task
-                );
-            }
-            let saved_envs = st.env_steps / st.iterations_done.max(1);
-            if saved_envs != n {
-                bail!(
-                    "--resume {}: the checkpoint ran {saved_envs} envs, this run has {n} (--envs)",
-                    dir.display()
-                );
-            }
-            config = st.config.clone();
-            eprintln!("resuming {} at {} env-steps ({} updates)", dir.display(), st.env_steps, l.sac.updates);
-            (l, st.iterations_done)
-        }
-        None => {
-            config.seed = args.seed;
-            (Learner::new(config.sac.clone(), env.dims(), &device, config.normalize), 0)
-        }
-    };
-    config.iterations = args.steps.div_ceil(n);
-    if start >= config.iterations {
-        bail!("--steps {}: the checkpoint is already at {} env-steps", args.steps, start * n);
+    let device = ctx.train_device(config.backend)?;
+    let resume = args.resume.is_some();
+    let (mut learner, start) = run
+        .learner(config, env.dims(), &device, resume)
+        .with_context(|| format!("--resume {} (--steps {})", run.path().display(), args.steps))?;
+    if resume {
+        // The new total (and the backend and adapter this part runs on) go to config.json
+        // only once the checkpoint has been accepted.
+        run.save_config(config)?;
+        let updates = learner.sac.updates;
+        eprintln!("resuming {} at {} env-steps ({updates} updates)", run.path().display(), start * n);
     }
-    // A resumed run continues in its own directory.
-    let out = args.resume.clone().unwrap_or_else(|| args.out.clone());
-    std::fs::create_dir_all(&out).with_context(|| format!("--out {}: cannot create", out.display()))?;
-    let cfg_json = serde_json::json!({ "task": args.task, "envs": n, "backend": backend.to_string(),
-        "adapter": ctx.summary.name, "train": config, "task_config": task_json,
-        "eval_every": args.eval_every, "eval_envs": eval_env.num_envs() });
-    super::write_atomic(&out.join("config.json"), serde_json::to_string_pretty(&cfg_json)?.as_bytes())?;
-    let metrics_path = out.join("metrics.jsonl");
-    // Appended to on resume, so the metrics of the whole run stay in one file.
-    let mut metrics = std::io::BufWriter::new(
-        std::fs::OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(&metrics_path)
-            .with_context(|| format!("{}: cannot open", metrics_path.display()))?,
-    );
-    let bar = indicatif::ProgressBar::new(config.iterations as u64);
+    let mut metrics = run.metrics()?;
+    let bar = indicatif::ProgressBar::new(config.train.iterations as u64);
     bar.set_position(start as u64);
     bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap());
     let mut log = match &args.log_transitions {
         Some(dir) => Some(
-            TransitionLog::create(dir, &log_fields(env), 65_536, cfg_json.clone())
+            TransitionLog::create(dir, &log_fields(env), 65_536, serde_json::to_value(config)?)
                 .with_context(|| format!("--log-transitions {}", dir.display()))?,
         ),
         None => None,
     };
     let mut err = None;
-    let plan = CheckpointPlan { run_dir: &out, every: args.checkpoint_every, task: &args.task };
-    let eval_seed = args.seed.wrapping_add(1000);
+    let plan = CheckpointPlan { run_dir: run.path(), every: args.checkpoint_every, task: &config.task };
+    let eval_seed = config.seed.wrapping_add(1000);
+    let max_episode = config.episode_length();
     let eval_plan =
-        EvalPlan { env: &mut *eval_env, every: args.eval_every, max_steps: max_episode, seed: eval_seed };
+        EvalPlan { env: &mut *eval_env, every: config.eval_every, max_steps: max_episode, seed: eval_seed };
     let mut last_eval: Option<EvalReport> = None;
-    train(
+    let trained = train(
         ctx,
         &mut learner,
         env,
-        &config,
+        &config.train,
         start,
         log.as_mut(),
         Some(&plan),
@@ -172,27 +132,33 @@ fn run_on<E: BatchEnv>(
             }
             bar.set_position(p.iteration as u64 + 1);
             bar.set_message(format!(
-            "env-steps {} ({sps:.0}/s), updates {} ({:.1}/s), return {}, α {:.4}, critic {:.4}, actor {:.3}",
-            p.env_steps,
-            p.updates,
-            p.updates as f64 / p.seconds.max(1e-9),
-            p.recent_return.map_or("-".into(), |r| format!("{r:.2}")),
-            p.losses.alpha_value,
-            p.losses.critic,
-            p.losses.actor
-        ));
-            if let Err(e) = writeln!(metrics, "{}", serde_json::to_string(p).unwrap()) {
+                "env-steps {} ({sps:.0}/s), updates {} ({:.1}/s), return {}, α {:.4}, critic {:.4}, actor {:.3}",
+                p.env_steps,
+                p.updates,
+                p.updates as f64 / p.seconds.max(1e-9),
+                p.recent_return.map_or("-".into(), |r| format!("{r:.2}")),
+                p.losses.alpha_value,
+                p.losses.critic,
+                p.losses.actor
+            ));
+            if let Err(e) = metrics.append(p) {
                 err.get_or_insert(e);
             }
         },
-    )?;
+    );
     bar.finish();
+    match trained {
+        Err(e @ RlError::TransitionLog { .. }) => {
+            return Err(anyhow::Error::new(e).context("--log-transitions"));
+        }
+        r => r?,
+    }
     if let Some(mut l) = log {
         l.finish().with_context(|| format!("--log-transitions {}", l.dir.display()))?;
         eprintln!("transitions logged to {}", l.dir.display());
     }
     if let Some(e) = err {
-        bail!("{}: {e}", metrics_path.display());
+        return Err(e.into());
     }
     metrics.flush()?;
     let report = match last_eval {
@@ -203,57 +169,74 @@ fn run_on<E: BatchEnv>(
             r
         }
     };
-    let summary = serde_json::json!({ "eval": report, "env_steps": config.iterations * n,
+    let summary = serde_json::json!({ "eval": report, "env_steps": config.env_steps(),
         "updates": learner.sac.updates });
     println!("{summary}");
     Ok(())
 }
 
-/// The preset (or `--preset`), the `--config` overrides and the flags, in that order.
-fn settings(args: &PretrainArgs) -> Result<(usize, lift::rl::train::TrainConfig, Option<Overrides>)> {
-    let name = args.preset.clone().unwrap_or_else(|| for_task(&args.task).to_string());
-    let Some((envs, config)) = preset(&name) else {
-        bail!("--preset: unknown `{name}` (expected one of {})", PRESETS.join(", "));
-    };
-    let overrides = args.config.as_deref().map(Overrides::load).transpose().map_err(anyhow::Error::msg)?;
-    let config = match &overrides {
-        Some(o) => o.apply("train", &config).map_err(anyhow::Error::msg)?,
-        None => config,
-    };
-    let envs = args.envs.or(overrides.as_ref().and_then(|o| o.envs)).unwrap_or(envs);
-    if envs == 0 || args.steps == 0 {
-        bail!("--envs and --steps must be >= 1");
+/// The run's settings: a fresh run's from the preset, `--config` and the flags (its directory
+/// created), or a resumed run's own.
+fn open_run(args: &PretrainArgs, backend: TrainBackend, adapter: &str) -> Result<(RunDir, RunConfig)> {
+    if let Some(dir) = &args.resume {
+        if args.config.is_some() || args.preset.is_some() {
+            bail!(
+                "--resume {}: a resumed run keeps its own settings (config.json); drop --config and --preset",
+                dir.display()
+            );
+        }
+        let (run, mut config) = RunDir::resume(dir, &args.task, args.envs, args.steps)
+            .with_context(|| format!("--resume {} (--task, --envs)", dir.display()))?;
+        config.backend = backend;
+        config.adapter = adapter.into();
+        return Ok((run, config));
     }
-    Ok((envs, config, overrides))
-}
-
-/// The task config of `name` with the `[task]` overrides applied (validated).
-pub fn task_config(name: &str, overrides: Option<&Overrides>) -> Result<TaskConfig> {
-    let task = TaskConfig::preset(name)?;
-    let task = match overrides {
-        Some(o) => o.apply("task", &task).map_err(anyhow::Error::msg)?,
-        None => task,
+    let overrides = args.config.as_deref().map(Overrides::load).transpose().context("--config")?;
+    let req = RunRequest {
+        task: &args.task,
+        preset: args.preset.as_deref(),
+        overrides: overrides.as_ref(),
+        envs: args.envs,
+        steps: args.steps,
+        seed: args.seed,
+        eval_every: args.eval_every,
+        eval_envs: args.eval_envs,
     };
-    task.validate()?;
-    Ok(task)
+    let config = RunConfig::new(&req, backend, adapter).map_err(|e| {
+        let flag = match &e {
+            RlError::Run(RunError::Preset { .. }) => "--preset",
+            RlError::Overrides(_) => "--config",
+            RlError::Run(RunError::Settings(_)) => "--envs, --steps",
+            _ => "--task",
+        };
+        anyhow::Error::new(e).context(flag)
+    })?;
+    let run = RunDir::create(&args.out, &config).with_context(|| format!("--out {}", args.out.display()))?;
+    Ok((run, config))
 }
 
 pub fn run(adapter: &str, args: PretrainArgs) -> Result<()> {
-    let (envs, config, overrides) = settings(&args)?;
-    let ctx = context(adapter)?;
-    if args.task == "pendulum" {
-        if overrides.as_ref().is_some_and(|o| o.task.is_some()) {
-            bail!("--config: the pendulum has no [task] settings");
-        }
-        let mut env = PendulumEnv::new(&ctx, envs)?;
-        let mut eval_env = PendulumEnv::new(&ctx, 32)?;
-        return run_on(&ctx, &mut env, &mut eval_env, &args, config, serde_json::Value::Null, 200);
+    if args.envs == Some(0) || args.steps == 0 || args.eval_envs == Some(0) {
+        bail!("--envs, --eval-envs and --steps must be >= 1");
     }
-    let task = task_config(&args.task, overrides.as_ref())?;
-    let len = task.episode_length as usize;
-    let mut env = VecEnv::new(&ctx, task.clone(), envs)?;
-    let mut eval_env = VecEnv::new(&ctx, task.clone(), args.eval_envs.max(1))?;
-    run_on(&ctx, &mut env, &mut eval_env, &args, config, serde_json::to_value(&task)?, len)
+    let ctx = context(adapter)?;
+    let backend = TrainBackend::resolve(args.backend.parse().with_context(|| "--backend")?, &ctx);
+    let (run, config) = open_run(&args, backend, &ctx.summary.name)?;
+    let envs = || format!("--envs {}", config.envs);
+    match &config.task_config {
+        None => {
+            let mut env = PendulumEnv::new(&ctx, config.envs).with_context(envs)?;
+            let mut eval_env = PendulumEnv::new(&ctx, config.eval_envs).context("--eval-envs")?;
+            run_on(&ctx, &mut env, &mut eval_env, &run, &config, &args)
+        }
+        Some(task) => {
+            let mut env =
+                VecEnv::with_sim(&ctx, task.clone(), config.sim.clone(), config.envs).with_context(envs)?;
+            let mut eval_env = VecEnv::with_sim(&ctx, task.clone(), config.sim.clone(), config.eval_envs)
+                .context("--eval-envs")?;
+            run_on(&ctx, &mut env, &mut eval_env, &run, &config, &args)
+        }
+    }
 }
 
 #[derive(Args, Debug, Clone)]
@@ -274,38 +257,37 @@ pub struct EvalArgs {
     backend: String,
 }
 
-/// `lift eval`: the checkpoint's deterministic policy over `--envs` full episodes.
+/// `lift eval`: the checkpoint's deterministic policy over `--envs` full episodes, on the run's
+/// own task and simulator settings (its config.json) or on `--task`'s defaults.
 pub fn eval(adapter: &str, args: EvalArgs) -> Result<()> {
     if args.envs == 0 {
         bail!("--envs must be >= 1");
     }
-    let st = checkpoint::read_state(&args.run).with_context(|| format!("--run {}", args.run.display()))?;
-    let ctx = context(adapter)?;
-    let backend = TrainBackend::resolve(args.backend.parse::<TrainBackendChoice>()?, &ctx);
-    let device = ctx.train_device(backend)?;
-    let name = args.task.clone().unwrap_or_else(|| st.task.clone());
-    let report = if name == "pendulum" {
-        let mut env = PendulumEnv::new(&ctx, args.envs)?;
-        let (learner, _) = checkpoint::load(&args.run, env.dims(), &device)
-            .with_context(|| format!("--run {}", args.run.display()))?;
-        evaluate(&ctx, &learner, &mut env, args.seed, 200)?
+    let at = || format!("--run {}", args.run.display());
+    let st = checkpoint::read_state(&args.run).with_context(at)?;
+    let (_, saved) = RunDir::open(&args.run).with_context(at)?;
+    let name = args.task.clone().unwrap_or_else(|| saved.task.clone());
+    let (task, sim) = if name == saved.task {
+        (saved.task_config, saved.sim)
     } else {
-        // The run's own task settings (with its --config overrides) unless --task names another.
-        let cfg_path = args.run.join("config.json");
-        let saved: Option<TaskConfig> = std::fs::read_to_string(&cfg_path)
-            .ok()
-            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-            .and_then(|v| v.get("task_config").cloned())
-            .and_then(|v| serde_json::from_value(v).ok());
-        let task = match saved {
-            Some(t) if args.task.is_none() => t,
-            _ => task_config(&name, None)?,
-        };
-        let len = task.episode_length as usize;
-        let mut env = VecEnv::new(&ctx, task, args.envs)?;
-        let (learner, _) = checkpoint::load(&args.run, env.dims(), &device)
-            .with_context(|| format!("--run {}", args.run.display()))?;
-        evaluate(&ctx, &learner, &mut env, args.seed, len)?
+        task_settings(&name, None).with_context(|| format!("--task {name}"))?
+    };
+    let ctx = context(adapter)?;
+    let backend = TrainBackend::resolve(args.backend.parse().with_context(|| "--backend")?, &ctx);
+    let device = ctx.train_device(backend)?;
+    let envs = || format!("--envs {}", args.envs);
+    let report = match task {
+        None => {
+            let mut env = PendulumEnv::new(&ctx, args.envs).with_context(envs)?;
+            let (learner, _) = checkpoint::load(&args.run, env.dims(), &device).with_context(at)?;
+            evaluate(&ctx, &learner, &mut env, args.seed, 200)?
+        }
+        Some(task) => {
+            let len = task.episode_length as usize;
+            let mut env = VecEnv::with_sim(&ctx, task, sim, args.envs).with_context(envs)?;
+            let (learner, _) = checkpoint::load(&args.run, env.dims(), &device).with_context(at)?;
+            evaluate(&ctx, &learner, &mut env, args.seed, len)?
+        }
     };
     eprintln!("{}", eval_line(&report));
     println!(

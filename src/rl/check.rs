@@ -3,12 +3,13 @@
 
 use burn::tensor::Device;
 
-use crate::envs::EnvError;
 use crate::envs::pendulum::PendulumEnv;
 use crate::gpu::GpuContext;
 
+use super::error::RlError;
+use super::learner::{Learner, TrainConfig};
 use super::sac::{Losses, SacConfig};
-use super::train::{EvalPlan, Learner, TrainConfig, evaluate, train};
+use super::train::{EvalPlan, evaluate, train};
 
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct PendulumRun {
@@ -62,7 +63,7 @@ pub fn learn_pendulum(
     ctx: &GpuContext,
     device: &Device,
     run: &PendulumRun,
-) -> Result<PendulumReport, EnvError> {
+) -> Result<PendulumReport, RlError> {
     let t0 = std::time::Instant::now();
     let mut env = PendulumEnv::new(ctx, run.envs)?;
     let mut learner = Learner::new(run.train.sac.clone(), (3, 3, 1), device, run.train.normalize);

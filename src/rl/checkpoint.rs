@@ -10,17 +10,31 @@ use burn::module::Module;
 use burn::optim::OptimizerRecord;
 use burn::tensor::Device;
 
+use super::learner::{Learner, TrainConfig};
 use super::normalizer::RunningNorm;
-use super::train::{Learner, TrainConfig};
 
 const FORMAT: &str = "lift sac checkpoint 1";
 
 #[derive(Debug, thiserror::Error)]
 pub enum CheckpointError {
-    #[error("checkpoint {path}: {what}")]
+    #[error("checkpoint {}: {what}", path.display())]
     Bad { path: PathBuf, what: String },
-    #[error("checkpoint {path}: {source}")]
-    Io { path: PathBuf, source: std::io::Error },
+    #[error("checkpoint {}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("checkpoint {}: {source}", path.display())]
+    Record {
+        path: PathBuf,
+        #[source]
+        source: burn::store::RecordError,
+    },
+}
+
+fn record(path: &Path) -> impl Fn(burn::store::RecordError) -> CheckpointError + '_ {
+    move |source| CheckpointError::Record { path: path.to_path_buf(), source }
 }
 
 fn bad(path: &Path, what: impl Into<String>) -> CheckpointError {
@@ -55,9 +69,7 @@ pub fn save(run_dir: &Path, learner: &Learner, state: &CheckpointState) -> Resul
     }
     std::fs::create_dir_all(&tmp).map_err(io(&tmp))?;
     let s = &learner.sac;
-    let rec = |name: &str, r: Result<(), burn::store::RecordError>| {
-        r.map_err(|e| bad(&tmp.join(name), e.to_string()))
-    };
+    let rec = |name: &str, r: Result<(), burn::store::RecordError>| r.map_err(record(&tmp.join(name)));
     rec("actor.bpk", s.actor.clone().save_file(tmp.join("actor.bpk")))?;
     rec("critic.bpk", s.critic.clone().save_file(tmp.join("critic.bpk")))?;
     rec("target.bpk", s.target.clone().save_file(tmp.join("target.bpk")))?;
@@ -118,7 +130,7 @@ pub fn load(
     let mut learner = Learner::new(st.config.sac.clone(), dims, device, st.config.normalize);
     let load = |name: &str| dir.join(name);
     let s = &mut learner.sac;
-    let m = |name: &str, e: burn::store::RecordError| bad(&load(name), e.to_string());
+    let m = |name: &str, e: burn::store::RecordError| record(&load(name))(e);
     s.actor = s.actor.clone().try_load_file(load("actor.bpk")).map_err(|e| m("actor.bpk", e))?;
     s.critic = s.critic.clone().try_load_file(load("critic.bpk")).map_err(|e| m("critic.bpk", e))?;
     s.target = s.target.clone().try_load_file(load("target.bpk")).map_err(|e| m("target.bpk", e))?.no_grad();
@@ -166,7 +178,7 @@ pub fn state(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rl::sac::{Batch, SacConfig};
+    use crate::rl::{Batch, SacConfig};
     use burn::tensor::{Distribution, Tensor};
 
     fn config() -> TrainConfig {
@@ -177,19 +189,7 @@ mod tests {
             replay_capacity: 16,
             normalize: true,
             seed: 0,
-            sac: SacConfig {
-                actor_hidden: vec![16],
-                critic_hidden: vec![16],
-                gamma: 0.99,
-                tau: 0.05,
-                lr_actor: 1e-3,
-                lr_critic: 1e-3,
-                lr_alpha: 1e-3,
-                target_entropy_coef: 1.0,
-                init_log_alpha: -1.0,
-                reward_scale: 1.0,
-                batch: 8,
-            },
+            sac: SacConfig::tiny(),
         }
     }
 
@@ -203,18 +203,6 @@ mod tests {
             next_obs: r(3),
             next_privileged: r(4),
             terminated: Tensor::zeros([8, 1], dev),
-        }
-    }
-
-    fn clone_batch(b: &Batch) -> Batch {
-        Batch {
-            obs: b.obs.clone(),
-            privileged: b.privileged.clone(),
-            action: b.action.clone(),
-            reward: b.reward.clone(),
-            next_obs: b.next_obs.clone(),
-            next_privileged: b.next_privileged.clone(),
-            terminated: b.terminated.clone(),
         }
     }
 
@@ -254,9 +242,9 @@ mod tests {
         c.sac.load_optimizer_records(r0, r1, r2);
         let next = batch(&adev);
         adev.seed(9);
-        let la = a.sac.update(clone_batch(&next));
+        let la = a.sac.update(next.clone());
         adev.seed(9);
-        c.sac.update(clone_batch(&next));
+        c.sac.update(next.clone());
         adev.seed(9);
         let lb = b.sac.update(next);
         assert_eq!(la.critic, lb.critic);

@@ -1,18 +1,31 @@
-//! Reinforcement-learning building blocks on burn, written once against `burn::tensor::Device`
-//! (burn's wgpu backend on the simulator's device, or a CPU backend on a software adapter):
-//! the tanh-squashed Gaussian policy distribution, running observation normalization, Polyak
-//! averaging of target networks, and the on-device replay ring buffer. The SAC learner of
-//! issue 6 is built from these.
+//! Reinforcement learning on burn, written once against `burn::tensor::Device` (burn's wgpu
+//! backend on the simulator's device, or a CPU backend on a software adapter): SAC, its replay,
+//! normalization and training loop over any `envs::BatchEnv`, checkpoints, transition logs, and
+//! run directories (`RunDir`, `RunConfig`). docs/rl.md.
 
 pub mod check;
 pub mod checkpoint;
 pub mod dist;
+mod error;
+mod learner;
 pub mod normalizer;
 pub mod overrides;
 pub mod polyak;
 pub mod presets;
 pub mod replay;
+mod run;
 pub mod sac;
 pub mod train;
 pub mod train_probe;
 pub mod translog;
+
+pub use checkpoint::{CheckpointError, CheckpointState};
+pub use error::RlError;
+pub use learner::{Learner, TrainConfig};
+pub use normalizer::RunningNorm;
+pub use overrides::{OverrideError, Overrides};
+pub use replay::{Batch, Replay};
+pub use run::{Metrics, RunConfig, RunDir, RunError, RunRequest, task_settings};
+pub use sac::{Losses, Sac, SacConfig};
+pub use train::{CheckpointPlan, EvalPlan, EvalReport, Progress, evaluate, log_fields, train};
+pub use translog::TransitionLog;

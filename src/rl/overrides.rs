@@ -1,10 +1,10 @@
-//! `--config FILE.toml`: partial overrides of a run's settings on top of its preset. The file
+//! Override files (TOML): partial overrides of a run's settings on top of its preset. The file
 //! may hold a `[train]` table (fields of `TrainConfig`, with `[train.sac]` for `SacConfig`), a
-//! `[task]` table (fields of `envs::TaskConfig`, nested tables for its nested fields) and a
-//! top-level `envs`. Only the keys given change; an unknown key or a value of the wrong type is
+//! `[task]` table (fields of `envs::TaskConfig`, nested tables for its nested fields), a
+//! `[sim]` table (fields of `sim::SimConfig`) and a top-level `envs`. Only the keys given change; an unknown key or a value of the wrong type is
 //! an error naming the file and the key.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 use serde::de::DeserializeOwned;
@@ -12,37 +12,46 @@ use serde::de::DeserializeOwned;
 /// The parsed override file.
 #[derive(Clone, Debug, Default)]
 pub struct Overrides {
-    pub path: std::path::PathBuf,
+    pub path: PathBuf,
     pub train: Option<toml::Table>,
     pub task: Option<toml::Table>,
+    pub sim: Option<toml::Table>,
     pub envs: Option<usize>,
 }
 
-fn err(path: &Path, what: impl std::fmt::Display) -> String {
-    format!("--config {}: {what}", path.display())
+/// A bad override file: its path and what is wrong (the key, the table, the value).
+#[derive(Debug, thiserror::Error)]
+#[error("{}: {what}", path.display())]
+pub struct OverrideError {
+    pub path: PathBuf,
+    pub what: String,
+}
+
+fn err(path: &Path, what: impl std::fmt::Display) -> OverrideError {
+    OverrideError { path: path.to_path_buf(), what: what.to_string() }
 }
 
 impl Overrides {
-    pub fn load(path: &Path) -> Result<Self, String> {
+    pub fn load(path: &Path) -> Result<Self, OverrideError> {
         let text = std::fs::read_to_string(path).map_err(|e| err(path, format!("cannot read: {e}")))?;
         let mut table: toml::Table = text.parse().map_err(|e| err(path, e))?;
-        let mut take = |key: &str| -> Result<Option<toml::Table>, String> {
+        let mut take = |key: &str| -> Result<Option<toml::Table>, OverrideError> {
             match table.remove(key) {
                 None => Ok(None),
                 Some(toml::Value::Table(t)) => Ok(Some(t)),
                 Some(_) => Err(err(path, format!("`{key}` must be a table ([{key}])"))),
             }
         };
-        let (train, task) = (take("train")?, take("task")?);
+        let (train, task, sim) = (take("train")?, take("task")?, take("sim")?);
         let envs = match table.remove("envs") {
             None => None,
             Some(toml::Value::Integer(n)) if n > 0 => Some(n as usize),
             Some(v) => return Err(err(path, format!("`envs` must be a positive integer, got {v}"))),
         };
         if let Some(k) = table.keys().next() {
-            return Err(err(path, format!("unknown key `{k}` (expected [train], [task] or envs)")));
+            return Err(err(path, format!("unknown key `{k}` (expected [train], [task], [sim] or envs)")));
         }
-        Ok(Self { path: path.to_path_buf(), train, task, envs })
+        Ok(Self { path: path.to_path_buf(), train, task, sim, envs })
     }
 
     /// `base` with the `[section]` keys of the file applied.
@@ -50,17 +59,27 @@ impl Overrides {
         &self,
         section: &str,
         base: &T,
-    ) -> Result<T, String> {
-        let patch = match section {
-            "train" => &self.train,
-            "task" => &self.task,
-            _ => return Err(err(&self.path, format!("no section `{section}`"))),
-        };
+    ) -> Result<T, OverrideError> {
+        let patch = self.section(section)?;
         let Some(patch) = patch else { return Ok(base.clone()) };
         let mut value = serde_json::to_value(base).map_err(|e| err(&self.path, e))?;
         let patch = serde_json::to_value(patch).map_err(|e| err(&self.path, e))?;
         merge(&mut value, patch, section).map_err(|e| err(&self.path, e))?;
         serde_json::from_value(value).map_err(|e| err(&self.path, format!("[{section}]: {e}")))
+    }
+
+    /// Whether the file has a `[section]` table.
+    pub fn has(&self, section: &str) -> bool {
+        self.section(section).is_ok_and(|t| t.is_some())
+    }
+
+    fn section(&self, section: &str) -> Result<&Option<toml::Table>, OverrideError> {
+        match section {
+            "train" => Ok(&self.train),
+            "task" => Ok(&self.task),
+            "sim" => Ok(&self.sim),
+            _ => Err(err(&self.path, format!("no section `{section}`"))),
+        }
     }
 }
 
@@ -109,7 +128,7 @@ mod tests {
         );
         let o = Overrides::load(&p).unwrap();
         assert_eq!(o.envs, Some(64));
-        let t: crate::rl::train::TrainConfig = o.apply("train", &base).unwrap();
+        let t: crate::rl::TrainConfig = o.apply("train", &base).unwrap();
         assert_eq!((t.updates_per_step, t.sac.batch, t.sac.gamma), (3, 256, 0.95));
         assert_eq!(
             (t.min_fill, t.sac.tau, t.sac.critic_hidden.clone()),
@@ -120,19 +139,29 @@ mod tests {
         assert!(!task.noise && task.push);
         assert_eq!(task.randomization.kp_scale, [0.8, 1.2]);
         assert_eq!(task.randomization.damping_scale, task0.randomization.damping_scale);
+        assert!(!o.has("sim"));
+        let p = write("sim-ok", "[sim]\nsolver_iterations = 5\nsim_dt = 0.001\n");
+        let o = Overrides::load(&p).unwrap();
+        let base = crate::sim::SimConfig { friction: 0.8, ..Default::default() };
+        let sim: crate::sim::SimConfig = o.apply("sim", &base).unwrap();
+        assert_eq!((sim.solver_iterations, sim.sim_dt, sim.friction), (5, 0.001, 0.8));
+        assert_eq!(sim.substeps, base.substeps);
     }
 
     #[test]
     fn unknown_keys_and_wrong_types_name_the_file_and_key() {
         let (_, base) = crate::rl::presets::preset("t1-lowdim-joystick").unwrap();
         let p = write("bad", "[train.sac]\nbatchsize = 256\n");
-        let e = Overrides::load(&p).unwrap().apply("train", &base).unwrap_err();
+        let e = Overrides::load(&p).unwrap().apply("train", &base).unwrap_err().to_string();
         assert!(e.contains("run.toml") && e.contains("batchsize"), "{e}");
         let p = write("type", "[train]\nupdates_per_step = \"nine\"\n");
-        let e = Overrides::load(&p).unwrap().apply("train", &base).unwrap_err();
+        let e = Overrides::load(&p).unwrap().apply("train", &base).unwrap_err().to_string();
         assert!(e.contains("run.toml") && e.contains("[train]"), "{e}");
         let p = write("top", "learning_rate = 3\n");
-        let e = Overrides::load(&p).unwrap_err();
+        let e = Overrides::load(&p).unwrap_err().to_string();
         assert!(e.contains("learning_rate"), "{e}");
+        let p = write("sim", "[sim]\nsolver_iteration = 5\n");
+        let e = Overrides::load(&p).unwrap().apply("sim", &crate::sim::SimConfig::default()).unwrap_err();
+        assert!(e.to_string().contains("run.toml") && e.to_string().contains("solver_iteration"), "{e}");
     }
 }

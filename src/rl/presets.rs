@@ -1,7 +1,7 @@
 //! Training presets from the paper's table (appendix "Pretraining Details of SAC"), by task.
 
+use super::learner::TrainConfig;
 use super::sac::SacConfig;
-use super::train::TrainConfig;
 
 /// (envs, training config) of a preset; names as `--preset` takes them.
 pub fn preset(name: &str) -> Option<(usize, TrainConfig)> {

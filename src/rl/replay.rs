@@ -1,14 +1,74 @@
 //! The replay buffer: a fixed-capacity ring of transitions held as tensors on the training
-//! device ([capacity, dim] per field), filled with whole batches of env steps and sampled
-//! uniformly on the device. Bytes per transition: 4 × Σ field dims (f32).
+//! device ([capacity, dim] per field of `Batch`), filled with whole batches of env steps and
+//! sampled uniformly on the device. Bytes per transition: 4 × Σ field dims (f32).
 
 use burn::tensor::{Device, Distribution, Int, Tensor};
+
+/// Transitions, one per row ([rows, dim] per field, all on one device). A minibatch handed to
+/// `Sac::update` has its observations normalized already.
+#[derive(Clone, Debug)]
+pub struct Batch {
+    pub obs: Tensor<2>,
+    pub privileged: Tensor<2>,
+    pub action: Tensor<2>,
+    pub reward: Tensor<2>,
+    pub next_obs: Tensor<2>,
+    pub next_privileged: Tensor<2>,
+    pub terminated: Tensor<2>,
+}
+
+impl Batch {
+    /// Zero rows of (actor observation, privileged observation, action) sizes `dims`.
+    pub fn zeros(rows: usize, dims: (usize, usize, usize), device: &Device) -> Self {
+        let (o, p, a) = dims;
+        let z = |d: usize| Tensor::zeros([rows, d], device);
+        Self {
+            obs: z(o),
+            privileged: z(p),
+            action: z(a),
+            reward: z(1),
+            next_obs: z(o),
+            next_privileged: z(p),
+            terminated: z(1),
+        }
+    }
+
+    /// Rows (of the first field; every field has as many).
+    pub fn rows(&self) -> usize {
+        self.obs.dims()[0]
+    }
+
+    fn fields(&self) -> [&Tensor<2>; 7] {
+        [
+            &self.obs,
+            &self.privileged,
+            &self.action,
+            &self.reward,
+            &self.next_obs,
+            &self.next_privileged,
+            &self.terminated,
+        ]
+    }
+
+    /// Each field through `f` (given the field's name, for messages).
+    fn map(self, mut f: impl FnMut(&str, Tensor<2>) -> Tensor<2>) -> Self {
+        Self {
+            obs: f("obs", self.obs),
+            privileged: f("privileged", self.privileged),
+            action: f("action", self.action),
+            reward: f("reward", self.reward),
+            next_obs: f("next_obs", self.next_obs),
+            next_privileged: f("next_privileged", self.next_privileged),
+            terminated: f("terminated", self.terminated),
+        }
+    }
+}
 
 #[derive(Clone, Debug)]
 pub struct Replay {
     pub capacity: usize,
-    pub names: Vec<String>,
-    pub fields: Vec<Tensor<2>>,
+    /// The stored transitions, [capacity, dim] per field.
+    pub data: Batch,
     /// Valid rows (≤ capacity).
     pub len: usize,
     /// Next row to write.
@@ -16,39 +76,37 @@ pub struct Replay {
 }
 
 impl Replay {
-    /// A ring of `capacity` transitions with named fields of the given widths.
-    pub fn new(capacity: usize, fields: &[(&str, usize)], device: &Device) -> Self {
+    /// A ring of `capacity` transitions of (actor observation, privileged observation, action)
+    /// sizes `dims`.
+    pub fn new(capacity: usize, dims: (usize, usize, usize), device: &Device) -> Self {
         assert!(capacity > 0, "replay capacity must be >= 1");
-        Self {
-            capacity,
-            names: fields.iter().map(|(n, _)| n.to_string()).collect(),
-            fields: fields.iter().map(|(_, d)| Tensor::zeros([capacity, *d], device)).collect(),
-            len: 0,
-            pos: 0,
-        }
+        Self { capacity, data: Batch::zeros(capacity, dims, device), len: 0, pos: 0 }
     }
 
     /// f32 bytes one transition occupies.
     pub fn bytes_per_transition(&self) -> usize {
-        4 * self.fields.iter().map(|f| f.dims()[1]).sum::<usize>()
+        4 * self.data.fields().iter().map(|f| f.dims()[1]).sum::<usize>()
     }
 
-    /// Append one batch ([N, dim] per field, same N); the oldest rows are overwritten.
-    pub fn insert(&mut self, batch: Vec<Tensor<2>>) {
-        assert_eq!(batch.len(), self.fields.len(), "one tensor per replay field");
-        let n = batch[0].dims()[0];
+    /// Append one batch (same rows in every field); the oldest rows are overwritten.
+    pub fn insert(&mut self, batch: Batch) {
+        let n = batch.rows();
         assert!(n <= self.capacity, "a batch of {n} does not fit a replay of {}", self.capacity);
-        let first = n.min(self.capacity - self.pos);
-        for (f, b) in self.fields.iter_mut().zip(batch) {
+        let (pos, capacity) = (self.pos, self.capacity);
+        let first = n.min(capacity - pos);
+        let mut new = batch.fields().map(|t| t.clone()).into_iter();
+        self.data = self.data.clone().map(|name, f| {
+            let b = new.next().expect("one tensor per field");
             let d = f.dims()[1];
-            assert_eq!(b.dims(), [n, d], "replay field shape");
+            assert_eq!(b.dims(), [n, d], "replay field `{name}`: shape");
             let head = b.clone().narrow(0, 0, first);
-            *f = f.clone().slice_assign([self.pos..self.pos + first, 0..d], head);
+            let mut f = f.slice_assign([pos..pos + first, 0..d], head);
             if first < n {
                 let tail = b.narrow(0, first, n - first);
-                *f = f.clone().slice_assign([0..n - first, 0..d], tail);
+                f = f.slice_assign([0..n - first, 0..d], tail);
             }
-        }
+            f
+        });
         self.pos = (self.pos + n) % self.capacity;
         self.len = (self.len + n).min(self.capacity);
     }
@@ -60,9 +118,9 @@ impl Replay {
         u.mul_scalar(self.len as f64).floor().clamp(0.0, (self.len - 1) as f64).int()
     }
 
-    /// The fields at `idx`.
-    pub fn gather(&self, idx: Tensor<1, Int>) -> Vec<Tensor<2>> {
-        self.fields.iter().map(|f| f.clone().select(0, idx.clone())).collect()
+    /// The transitions at `idx`.
+    pub fn gather(&self, idx: Tensor<1, Int>) -> Batch {
+        self.data.clone().map(|_, f| f.select(0, idx.clone()))
     }
 }
 
@@ -76,31 +134,47 @@ mod tests {
         Tensor::from_data(TensorData::new(v, [n, d]), dev)
     }
 
+    /// `n` transitions numbered from `start`; each field holds `10·k + column` in row k, with
+    /// the reward `-k` so that fields are told apart.
+    fn batch(start: usize, n: usize, dev: &Device) -> Batch {
+        let mut b = Batch::zeros(n, (3, 2, 1), dev);
+        b.obs = rows(start, n, 3, dev);
+        b.next_obs = rows(start, n, 3, dev).add_scalar(0.5);
+        b.reward = rows(start, n, 1, dev).neg();
+        b
+    }
+
+    fn values(t: &Tensor<2>) -> Vec<f32> {
+        t.to_data().try_to_vec::<f32>().unwrap()
+    }
+
     #[test]
     fn insert_wraps_around_keeping_the_newest_rows() {
         let dev = Device::flex();
-        let mut r = Replay::new(10, &[("obs", 3), ("reward", 1)], &dev);
-        assert_eq!(r.bytes_per_transition(), 16);
+        let mut r = Replay::new(10, (3, 2, 1), &dev);
+        assert_eq!(r.bytes_per_transition(), 4 * (2 * 3 + 2 * 2 + 1 + 2));
         let mut next = 0;
         for n in [4, 4, 4, 5] {
-            r.insert(vec![rows(next, n, 3, &dev), rows(next, n, 1, &dev)]);
+            r.insert(batch(next, n, &dev));
             next += n;
         }
         assert_eq!((r.len, r.pos), (10, 7));
         // Rows 7..17 were written last; row k lives at slot k % 10.
-        let obs: Vec<f32> = r.fields[0].to_data().try_to_vec::<f32>().unwrap();
+        let (obs, next_obs, reward) = (values(&r.data.obs), values(&r.data.next_obs), values(&r.data.reward));
         for slot in 0..10 {
             let k = if slot < 7 { 10 + slot } else { slot };
             assert_eq!(obs[slot * 3], (k * 10) as f32, "slot {slot}");
             assert_eq!(obs[slot * 3 + 2], (k * 10 + 2) as f32);
+            assert_eq!(next_obs[slot * 3 + 1], (k * 10 + 1) as f32 + 0.5);
+            assert_eq!(reward[slot], -((k * 10) as f32));
         }
     }
 
     #[test]
     fn sampling_is_uniform_over_the_valid_rows() {
         let dev = Device::flex();
-        let mut r = Replay::new(100, &[("x", 1)], &dev);
-        r.insert(vec![rows(0, 20, 1, &dev)]);
+        let mut r = Replay::new(100, (3, 2, 1), &dev);
+        r.insert(batch(0, 20, &dev));
         let idx: Vec<i64> =
             r.sample_indices(40_000, &dev).into_data().convert::<i64>().try_to_vec::<i64>().unwrap();
         let mut hist = [0usize; 20];
@@ -113,6 +187,7 @@ mod tests {
         let chi2: f64 = hist.iter().map(|&h| (h as f64 - e).powi(2) / e).sum();
         assert!(chi2 < 43.8, "chi² {chi2}, histogram {hist:?}");
         let got = r.gather(Tensor::from_data(TensorData::new(vec![3i64, 19], [2]), &dev));
-        assert_eq!(got[0].to_data().try_to_vec::<f32>().unwrap(), vec![30.0, 190.0]);
+        assert_eq!(values(&got.reward), vec![-30.0, -190.0]);
+        assert_eq!(values(&got.obs), vec![30.0, 31.0, 32.0, 190.0, 191.0, 192.0]);
     }
 }

@@ -11,6 +11,7 @@ use burn::tensor::{Device, Distribution, Tensor, TensorData};
 
 use super::dist::{mean_action, sample_tanh_gaussian};
 use super::polyak::polyak_update;
+use super::replay::Batch;
 
 /// An MLP with swish (SiLU) hidden activations and a linear output.
 #[derive(Module, Debug)]
@@ -100,6 +101,25 @@ pub struct SacConfig {
     pub batch: usize,
 }
 
+impl SacConfig {
+    /// Small networks (one hidden layer of 16) and batch (8) for tests and quick checks.
+    pub fn tiny() -> Self {
+        Self {
+            actor_hidden: vec![16],
+            critic_hidden: vec![16],
+            gamma: 0.99,
+            tau: 0.05,
+            lr_actor: 1e-3,
+            lr_critic: 1e-3,
+            lr_alpha: 1e-3,
+            target_entropy_coef: 1.0,
+            init_log_alpha: -1.0,
+            reward_scale: 1.0,
+            batch: 8,
+        }
+    }
+}
+
 /// Bootstrapped soft Bellman target: r_scale·r + γ (1 − terminated) (min Q′ − α log π′).
 /// Truncated transitions are not terminated: they bootstrap from their final observation.
 pub fn bellman_target(
@@ -120,17 +140,6 @@ pub fn bellman_target(
 pub fn alpha_loss(log_alpha: Tensor<1>, log_prob: Tensor<2>, target_entropy: f64) -> Tensor<1> {
     let gap = (log_prob.detach() + target_entropy).mean();
     (log_alpha * gap).neg()
-}
-
-/// One minibatch (all on the learner's device; observations already normalized).
-pub struct Batch {
-    pub obs: Tensor<2>,
-    pub privileged: Tensor<2>,
-    pub action: Tensor<2>,
-    pub reward: Tensor<2>,
-    pub next_obs: Tensor<2>,
-    pub next_privileged: Tensor<2>,
-    pub terminated: Tensor<2>,
 }
 
 #[derive(Clone, Copy, Debug, Default, serde::Serialize)]
@@ -323,19 +332,7 @@ mod tests {
     #[test]
     fn polyak_target_follows_the_critic_slowly() {
         let dev = Device::flex();
-        let config = SacConfig {
-            actor_hidden: vec![8],
-            critic_hidden: vec![8],
-            gamma: 0.99,
-            tau: 0.5,
-            lr_actor: 1e-3,
-            lr_critic: 1e-3,
-            lr_alpha: 1e-3,
-            target_entropy_coef: 1.0,
-            init_log_alpha: -1.0,
-            reward_scale: 1.0,
-            batch: 4,
-        };
+        let config = SacConfig { tau: 0.5, batch: 4, ..SacConfig::tiny() };
         let mut sac = Sac::new(config, 3, 3, 1, &dev);
         let r =
             |n: usize, d: usize| Tensor::<2>::random([n, d], Distribution::Uniform(-1.0, 1.0), &sac.device);

@@ -4,30 +4,17 @@
 //! privileged observations (raw rows are stored; the current statistics apply at sampling);
 //! bootstrapping through truncation from the final observation, never through termination.
 
-use burn::tensor::{Device, Tensor, TensorData};
+use burn::tensor::Tensor;
 
-use crate::envs::{BatchEnv, EnvError};
+use crate::envs::{BatchEnv, host_tensor};
 use crate::gpu::GpuContext;
 
-use super::normalizer::RunningNorm;
-use super::replay::Replay;
-use super::sac::{Batch, Losses, Sac, SacConfig};
+use super::checkpoint;
+use super::error::RlError;
+use super::learner::{Learner, TrainConfig};
+use super::replay::{Batch, Replay};
+use super::sac::Losses;
 use super::translog::TransitionLog;
-
-#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TrainConfig {
-    /// Batched env steps (each is `num_envs` transitions).
-    pub iterations: usize,
-    pub updates_per_step: usize,
-    /// Transitions in the replay before updates (and before the policy acts: uniform random
-    /// actions until then).
-    pub min_fill: usize,
-    pub replay_capacity: usize,
-    pub normalize: bool,
-    pub seed: u32,
-    pub sac: SacConfig,
-}
 
 /// Progress after each batched env step.
 #[derive(Clone, Debug, serde::Serialize)]
@@ -44,50 +31,6 @@ pub struct Progress {
     /// The evaluation run after this step, if one was due.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub eval: Option<EvalReport>,
-}
-
-pub struct Learner {
-    pub sac: Sac,
-    pub obs_norm: RunningNorm,
-    pub priv_norm: RunningNorm,
-    pub normalize: bool,
-}
-
-impl Learner {
-    pub fn new(config: SacConfig, dims: (usize, usize, usize), device: &Device, normalize: bool) -> Self {
-        let sac = Sac::new(config, dims.0, dims.1, dims.2, device);
-        let dev = sac.device.clone();
-        Self {
-            obs_norm: RunningNorm::new(dims.0, &dev),
-            priv_norm: RunningNorm::new(dims.1, &dev),
-            sac,
-            normalize,
-        }
-    }
-
-    fn norm_obs(&self, x: Tensor<2>) -> Tensor<2> {
-        if self.normalize { self.obs_norm.normalize(x) } else { x }
-    }
-
-    fn norm_priv(&self, x: Tensor<2>) -> Tensor<2> {
-        if self.normalize { self.priv_norm.normalize(x) } else { x }
-    }
-
-    /// Actions [N][A] for raw observation rows on the learner's device.
-    pub fn act_tensor(&self, obs: Tensor<2>, stochastic: bool) -> Tensor<2> {
-        self.sac.act(self.norm_obs(obs), stochastic)
-    }
-
-    /// Actions [N][A] for raw observation rows.
-    pub fn act(&self, obs: Vec<f32>, dim: usize, stochastic: bool) -> Vec<f32> {
-        let x = self.norm_obs(rows(obs, dim, &self.sac.device));
-        self.sac.act(x, stochastic).into_data().try_to_vec::<f32>().unwrap()
-    }
-}
-
-pub fn rows(v: Vec<f32>, cols: usize, dev: &Device) -> Tensor<2> {
-    let n = v.len() / cols.max(1);
-    Tensor::from_data(TensorData::new(v, [n, cols]), dev)
 }
 
 /// What an evaluation measured (deterministic actions, one episode per env).
@@ -113,7 +56,7 @@ pub fn evaluate<E: BatchEnv>(
     env: &mut E,
     seed: u32,
     max_steps: usize,
-) -> Result<EvalReport, EnvError> {
+) -> Result<EvalReport, RlError> {
     let n = env.num_envs();
     let (o, _, _) = env.dims();
     env.reset(ctx, seed)?;
@@ -210,38 +153,25 @@ pub fn train<E: BatchEnv>(
     checkpoint: Option<&CheckpointPlan<'_>>,
     mut eval: Option<EvalPlan<'_, E>>,
     mut on_progress: impl FnMut(&Progress),
-) -> Result<(), EnvError> {
+) -> Result<(), RlError> {
     let t0 = std::time::Instant::now();
     let n = env.num_envs();
     let (o, p, a) = env.dims();
     let dev = learner.sac.device.clone();
     dev.seed(config.seed as u64 + start as u64);
     env.reset(ctx, config.seed.wrapping_add(start as u32))?;
-    let fields = [
-        ("obs", o),
-        ("privileged", p),
-        ("action", a),
-        ("reward", 1),
-        ("next_obs", o),
-        ("next_privileged", p),
-        ("terminated", 1),
-    ];
-    let mut replay = Replay::new(config.replay_capacity.max(n), &fields, &dev);
+    let mut replay = Replay::new(config.replay_capacity.max(n), (o, p, a), &dev);
     // Rows stay on the training device (on the simulator's wgpu device they never cross to the
     // host); only the reward and done flags are read back, for the episode statistics.
     let (mut obs, mut privileged, mut wm) = env.current_tensors(ctx, &dev)?;
     let mut ep_return = vec![0.0f64; n];
     let mut finished: std::collections::VecDeque<f64> = Default::default();
     let mut losses = Losses::default();
-    let host = |t: &Tensor<2>| -> Result<Vec<f32>, EnvError> {
-        t.clone()
-            .into_data()
-            .try_to_vec::<f32>()
-            .map_err(|e| EnvError::Config(format!("reading a tensor: {e:?}")))
-    };
+    let host =
+        |t: &Tensor<2>| -> Result<Vec<f32>, RlError> { Ok(t.clone().into_data().try_to_vec::<f32>()?) };
     for it in start..config.iterations {
         let actions = if replay.len < config.min_fill && learner.sac.updates == 0 {
-            rows(crate::envs::rng::uniform_actions(n * a, it as u32, config.seed, 0x5ac), a, &dev)
+            host_tensor(crate::envs::rng::uniform_actions(n * a, it as u32, config.seed, 0x5ac), a, &dev)
         } else {
             learner.act_tensor(obs.clone(), true)
         };
@@ -277,21 +207,20 @@ pub fn train<E: BatchEnv>(
             f.push((0..n).map(|e| rdone[3 * e + 1]).collect());
             f.push((0..n).map(|e| rdone[3 * e + 2]).collect());
             let refs: Vec<&[f32]> = f.iter().map(|v| v.as_slice()).collect();
-            log.push(n, &refs)
-                .map_err(|e| EnvError::Config(format!("--log-transitions {}: {e}", log.dir.display())))?;
+            log.push(n, &refs).map_err(|source| RlError::TransitionLog { path: log.dir.clone(), source })?;
         }
-        let batch = vec![
+        let batch = Batch {
             obs,
             privileged,
-            actions.detach(),
+            action: actions.detach(),
             reward,
-            r.next_obs.clone(),
-            r.next_privileged.clone(),
+            next_obs: r.next_obs.clone(),
+            next_privileged: r.next_privileged.clone(),
             terminated,
-        ];
+        };
         if learner.normalize {
-            learner.obs_norm.update(batch[0].clone());
-            learner.priv_norm.update(batch[1].clone());
+            learner.obs_norm.update(batch.obs.clone());
+            learner.priv_norm.update(batch.privileged.clone());
         }
         replay.insert(batch);
         obs = r.obs;
@@ -301,22 +230,19 @@ pub fn train<E: BatchEnv>(
             for _ in 0..config.updates_per_step {
                 let f = replay.gather(replay.sample_indices(config.sac.batch, &dev));
                 losses = learner.sac.update(Batch {
-                    obs: learner.norm_obs(f[0].clone()),
-                    privileged: learner.norm_priv(f[1].clone()),
-                    action: f[2].clone(),
-                    reward: f[3].clone(),
-                    next_obs: learner.norm_obs(f[4].clone()),
-                    next_privileged: learner.norm_priv(f[5].clone()),
-                    terminated: f[6].clone(),
+                    obs: learner.norm_obs(f.obs),
+                    privileged: learner.norm_priv(f.privileged),
+                    next_obs: learner.norm_obs(f.next_obs),
+                    next_privileged: learner.norm_priv(f.next_privileged),
+                    ..f
                 });
             }
         }
         if let Some(plan) = checkpoint {
             let done = it + 1;
             if (plan.every > 0 && done % plan.every == 0) || done == config.iterations {
-                let st = super::checkpoint::state(plan.task, (o, p, a), config, done, done * n);
-                super::checkpoint::save(plan.run_dir, learner, &st)
-                    .map_err(|e| EnvError::Config(e.to_string()))?;
+                let st = checkpoint::state(plan.task, (o, p, a), config, done, done * n);
+                checkpoint::save(plan.run_dir, learner, &st)?;
             }
         }
         let done = it + 1;

@@ -63,7 +63,8 @@ pub fn time_sac_updates(
     warmup: usize,
     updates: usize,
 ) -> f64 {
-    use super::sac::{Batch, Sac};
+    use super::replay::Batch;
+    use super::sac::Sac;
     let (o, p, a) = dims;
     let mut sac = Sac::new(config.clone(), o, p, a, device);
     let dev = sac.device.clone();
@@ -81,22 +82,13 @@ pub fn time_sac_updates(
         terminated: uniform(1, 0.0, 1.0).greater_elem(0.98).float(),
     };
     let fixed = batch();
-    let copy = || Batch {
-        obs: fixed.obs.clone(),
-        privileged: fixed.privileged.clone(),
-        action: fixed.action.clone(),
-        reward: fixed.reward.clone(),
-        next_obs: fixed.next_obs.clone(),
-        next_privileged: fixed.next_privileged.clone(),
-        terminated: fixed.terminated.clone(),
-    };
     let mut t0 = std::time::Instant::now();
     for i in 0..warmup + updates {
         if i == warmup {
             let _ = device.sync();
             t0 = std::time::Instant::now();
         }
-        sac.update(copy());
+        sac.update(fixed.clone());
     }
     let _ = device.sync();
     t0.elapsed().as_secs_f64() / updates as f64

@@ -62,10 +62,7 @@ impl TransitionLog {
         if manifest_path.exists() {
             return Err(std::io::Error::new(
                 std::io::ErrorKind::AlreadyExists,
-                format!(
-                    "--log-transitions {}: holds a transition log already (manifest.json)",
-                    dir.display()
-                ),
+                format!("{}: holds a transition log already (manifest.json)", dir.display()),
             ));
         }
         let fields: Vec<(String, usize)> = fields.iter().map(|(n, d)| (n.to_string(), *d)).collect();

@@ -1,6 +1,7 @@
-//! `lift pretrain` and `lift eval` end to end through the binary: a `--config` override file,
-//! periodic evaluation with velocity-tracking errors in metrics.jsonl, a checkpoint that
-//! `lift eval` reads back, and clear errors for a bad override file.
+//! `lift pretrain` and `lift eval` end to end through the binary: a `--config` override file
+//! (its `[sim]` table included), periodic evaluation with velocity-tracking errors in
+//! metrics.jsonl, a checkpoint that `lift eval` reads back, `--resume`, and clear errors for a
+//! bad override file, a mismatched resume and an unreadable config.json.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -46,7 +47,7 @@ fn pretrain_with_overrides_evaluates_periodically_and_lift_eval_reads_the_checkp
         &cfg,
         "envs = 32\n[train]\nupdates_per_step = 1\nmin_fill = 64\nreplay_capacity = 4096\n\
          [train.sac]\nactor_hidden = [32, 32]\ncritic_hidden = [32, 32]\nbatch = 64\n\
-         [task]\npush = false\n",
+         [task]\npush = false\n[sim]\nsolver_iterations = 5\n",
     )
     .unwrap();
     let run = dir.join("run");
@@ -73,6 +74,8 @@ fn pretrain_with_overrides_evaluates_periodically_and_lift_eval_reads_the_checkp
     assert_eq!(config["train"]["sac"]["batch"], 64);
     assert_eq!(config["train"]["sac"]["gamma"], 0.987, "untouched keys keep the preset's values");
     assert_eq!(config["task_config"]["push"], false);
+    assert_eq!(config["sim"]["solver_iterations"], 5, "the [sim] table reaches the run");
+    assert_eq!(config["sim"]["substeps"], 10);
     // Evaluations after batched steps 3 and 6 (the last), in the metrics.
     let evals: Vec<usize> = metrics(&run)
         .iter()
@@ -87,6 +90,42 @@ fn pretrain_with_overrides_evaluates_periodically_and_lift_eval_reads_the_checkp
     assert_eq!(e["env_steps_trained"], 192);
     assert_eq!(e["eval"]["envs"], 4);
     assert!(e["eval"]["lin_vel_error"].as_f64().is_some());
+    // --resume takes the run's own env count: another one is an error, the saved one continues.
+    let resume = |c: &mut Command, steps: &str| {
+        c.args([
+            "pretrain",
+            "--task",
+            "t1-lowdim-joystick",
+            "--steps",
+            steps,
+            "--eval-every",
+            "0",
+            "--resume",
+        ])
+        .arg(&run)
+        .output()
+        .unwrap()
+    };
+    let out = resume(lift().args(["--envs", "16"]), "256");
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("config.json") && err.contains("32 envs, not 16"), "{err}");
+    let out = resume(&mut lift(), "256");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(last_json(&String::from_utf8(out.stdout).unwrap())["env_steps"], 256);
+    assert_eq!(metrics(&run).len(), 8, "6 + 2 batched steps in one metrics.jsonl");
+    let config: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("config.json")).unwrap()).unwrap();
+    assert_eq!(
+        (config["train"]["iterations"].as_u64(), config["sim"]["solver_iterations"].as_u64()),
+        (Some(8), Some(5))
+    );
+    // An unreadable config.json is an error of `lift eval`, not a fallback to the preset.
+    std::fs::write(run.join("config.json"), "{ truncated").unwrap();
+    let out = lift().args(["eval", "--envs", "4", "--run"]).arg(&run).output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("config.json") && err.contains("not a lift run config"), "{err}");
 }
 
 #[test]
@@ -104,6 +143,23 @@ fn a_bad_override_file_is_an_error_naming_file_and_key() {
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("typo.toml") && err.contains("batch_size"), "{err}");
+    assert!(!dir.join("run").exists(), "nothing is written for a rejected configuration");
+    // A misspelt [sim] key names the file and the key.
+    let cfg = dir.join("sim.toml");
+    std::fs::write(&cfg, "[sim]\nsolver_iteratons = 5\n").unwrap();
+    let out = lift()
+        .args(["pretrain", "--task", "t1-lowdim-joystick", "--steps", "16", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(dir.join("run"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("sim.toml") && err.contains("solver_iteratons") && err.contains("--config"),
+        "{err}"
+    );
     assert!(!dir.join("run").exists(), "nothing is written for a rejected configuration");
     let out = lift().args(["eval", "--run"]).arg(dir.join("missing")).output().unwrap();
     assert!(!out.status.success());

@@ -1,0 +1,68 @@
+//! `Learner`: the SAC networks with their observation normalizers, and `TrainConfig`, the
+//! settings of a training run. Below both the training loop and the checkpoints, which each
+//! build on these.
+
+use burn::tensor::{Device, Tensor};
+
+use crate::envs::host_tensor;
+
+use super::normalizer::RunningNorm;
+use super::sac::{Sac, SacConfig};
+
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainConfig {
+    /// Batched env steps (each is `num_envs` transitions).
+    pub iterations: usize,
+    pub updates_per_step: usize,
+    /// Transitions in the replay before updates (and before the policy acts: uniform random
+    /// actions until then).
+    pub min_fill: usize,
+    pub replay_capacity: usize,
+    pub normalize: bool,
+    pub seed: u32,
+    pub sac: SacConfig,
+}
+
+pub struct Learner {
+    pub sac: Sac,
+    pub obs_norm: RunningNorm,
+    pub priv_norm: RunningNorm,
+    pub normalize: bool,
+}
+
+impl Learner {
+    /// A fresh learner for (actor observation, privileged observation, action) sizes `dims`.
+    pub fn new(config: SacConfig, dims: (usize, usize, usize), device: &Device, normalize: bool) -> Self {
+        let sac = Sac::new(config, dims.0, dims.1, dims.2, device);
+        let dev = sac.device.clone();
+        Self {
+            obs_norm: RunningNorm::new(dims.0, &dev),
+            priv_norm: RunningNorm::new(dims.1, &dev),
+            sac,
+            normalize,
+        }
+    }
+
+    /// Actor observation rows with the current statistics applied (unchanged without
+    /// normalization).
+    pub fn norm_obs(&self, x: Tensor<2>) -> Tensor<2> {
+        if self.normalize { self.obs_norm.normalize(x) } else { x }
+    }
+
+    /// Privileged observation rows with the current statistics applied.
+    pub fn norm_priv(&self, x: Tensor<2>) -> Tensor<2> {
+        if self.normalize { self.priv_norm.normalize(x) } else { x }
+    }
+
+    /// Actions [N][A] for raw observation rows on the learner's device.
+    pub fn act_tensor(&self, obs: Tensor<2>, stochastic: bool) -> Tensor<2> {
+        self.sac.act(self.norm_obs(obs), stochastic)
+    }
+
+    /// Actions [N][A] for raw observation rows (`dim` values each) on the host.
+    pub fn act(&self, obs: Vec<f32>, dim: usize, stochastic: bool) -> Vec<f32> {
+        let x = self.norm_obs(host_tensor(obs, dim, &self.sac.device));
+        self.sac.act(x, stochastic).into_data().try_to_vec::<f32>().unwrap()
+    }
+}
