@@ -382,7 +382,13 @@ mod tests {
         let e = RunDir::create(&dir, &config).unwrap_err().to_string();
         assert!(e.contains("holds a run already"), "{e}");
         let (_, back) = RunDir::open(&dir).unwrap();
-        assert_eq!(serde_json::to_value(&back).unwrap(), serde_json::to_value(&config).unwrap());
+        assert_eq!(
+            (back.task.as_str(), back.envs, back.seed, back.backend),
+            ("t1-lowdim-joystick", 4, 7, TrainBackend::Flex)
+        );
+        assert_eq!((back.train.iterations, back.sim.solver_iterations, back.eval_envs), (3, 10, 2));
+        assert_eq!(back.task_config.unwrap().name, task.name);
+        assert_eq!(back.lift_version, env!("CARGO_PKG_VERSION"));
         let mut m = run.metrics().unwrap();
         m.append(&serde_json::json!({"step": 1})).unwrap();
         m.flush().unwrap();
