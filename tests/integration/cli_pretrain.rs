@@ -91,26 +91,20 @@ fn pretrain_with_overrides_evaluates_periodically_and_lift_eval_reads_the_checkp
     assert_eq!(e["eval"]["envs"], 4);
     assert!(e["eval"]["lin_vel_error"].as_f64().is_some());
     // --resume takes the run's own env count: another one is an error, the saved one continues.
-    let resume = |c: &mut Command, steps: &str| {
-        c.args([
-            "pretrain",
-            "--task",
-            "t1-lowdim-joystick",
-            "--steps",
-            steps,
-            "--eval-every",
-            "0",
-            "--resume",
-        ])
-        .arg(&run)
-        .output()
-        .unwrap()
+    let resume = |extra: &[&str]| {
+        lift()
+            .args(["pretrain", "--task", "t1-lowdim-joystick", "--steps", "256", "--eval-every", "0"])
+            .args(extra)
+            .arg("--resume")
+            .arg(&run)
+            .output()
+            .unwrap()
     };
-    let out = resume(lift().args(["--envs", "16"]), "256");
+    let out = resume(&["--envs", "16"]);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("config.json") && err.contains("32 envs, not 16"), "{err}");
-    let out = resume(&mut lift(), "256");
+    let out = resume(&[]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert_eq!(last_json(&String::from_utf8(out.stdout).unwrap())["env_steps"], 256);
     assert_eq!(metrics(&run).len(), 8, "6 + 2 batched steps in one metrics.jsonl");
