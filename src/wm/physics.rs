@@ -130,36 +130,44 @@ impl KnownPhysics {
                 forces.iter().map(Vec::len).collect::<Vec<_>>()
             )));
         }
-        let g = DVec3::from_array(self.gravity);
         let targets = self.pd.targets(action);
         let (mut q, mut v) = (q.to_vec(), v.to_vec());
-        let factor = |q: &[f64]| -> Result<DenseMatrix, WmError> {
-            mass_matrix_with_armature(m, q)
-                .cholesky()
-                .ok_or_else(|| WmError::Numeric("mass matrix is not positive definite".into()))
-        };
-        let mut chol = factor(&q)?;
-        let mut bias = bias_forces(m, &q, &v, g);
+        let mut held = self.hold(&q, &v)?;
         let (mut tau, mut qacc) = (vec![0.0; m.nu()], vec![0.0; m.nv]);
         for k in 0..self.substeps {
             if mode == Recompute::EverySubstep && k > 0 {
-                chol = factor(&q)?;
-                bias = bias_forces(m, &q, &v, g);
+                held = self.hold(&q, &v)?;
             }
             let f = &forces[if mode == Recompute::EverySubstep { k } else { 0 }];
-            let mut rhs: Vec<f64> = f.iter().zip(&bias).map(|(f, b)| f - b).collect();
-            for (j, &b) in m.actuated.iter().enumerate() {
-                let body = &m.bodies[b];
-                tau[j] = self.pd.torque(j, targets[j], q[body.q_index], v[body.v_index]);
-                rhs[body.v_index] += tau[j];
-            }
-            qacc = chol.cholesky_solve(&rhs);
-            for (vi, a) in v.iter_mut().zip(&qacc) {
-                *vi += self.sim_dt * a;
-            }
-            integrate_positions(m, &mut q, &v, self.sim_dt);
+            (tau, qacc) = self.substep(&held, &targets, &mut q, &mut v, f);
         }
         Ok(KnownStep { q, v, tau, qacc })
+    }
+
+    /// One substep in place: `q̈ = M⁻¹ (τ(q, v) + f̂ − b)`, `v += h q̈`, `q ← q ⊕ h v`; returns
+    /// the PD torques (action order) and `q̈`.
+    fn substep(
+        &self,
+        held: &Held,
+        targets: &[f64],
+        q: &mut [f64],
+        v: &mut [f64],
+        force: &[f64],
+    ) -> (Vec<f64>, Vec<f64>) {
+        let m = &self.model;
+        let mut rhs: Vec<f64> = force.iter().zip(&held.bias).map(|(f, b)| f - b).collect();
+        let mut tau = vec![0.0; m.nu()];
+        for (j, &b) in m.actuated.iter().enumerate() {
+            let body = &m.bodies[b];
+            tau[j] = self.pd.torque(j, targets[j], q[body.q_index], v[body.v_index]);
+            rhs[body.v_index] += tau[j];
+        }
+        let qacc = held.chol.cholesky_solve(&rhs);
+        for (vi, a) in v.iter_mut().zip(&qacc) {
+            *vi += self.sim_dt * a;
+        }
+        integrate_positions(m, q, v, self.sim_dt);
+        (tau, qacc)
     }
 }
 
@@ -199,22 +207,12 @@ impl KnownPhysics {
         action: &[f64],
         force: &[f64],
     ) -> Vec<(Vec<f64>, Vec<f64>)> {
-        let m = &self.model;
         let targets = self.pd.targets(action);
         let mut states = Vec::with_capacity(self.substeps + 1);
         let (mut q, mut v) = (q.to_vec(), v.to_vec());
         states.push((q.clone(), v.clone()));
         for _ in 0..self.substeps {
-            let mut rhs: Vec<f64> = force.iter().zip(&held.bias).map(|(f, b)| f - b).collect();
-            for (j, &b) in m.actuated.iter().enumerate() {
-                let body = &m.bodies[b];
-                rhs[body.v_index] += self.pd.torque(j, targets[j], q[body.q_index], v[body.v_index]);
-            }
-            let qacc = held.chol.cholesky_solve(&rhs);
-            for (vi, a) in v.iter_mut().zip(&qacc) {
-                *vi += self.sim_dt * a;
-            }
-            integrate_positions(m, &mut q, &v, self.sim_dt);
+            self.substep(held, &targets, &mut q, &mut v, force);
             states.push((q.clone(), v.clone()));
         }
         states
