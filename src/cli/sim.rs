@@ -1,42 +1,61 @@
-//! `lift sim rollout`.
+//! `lift sim rollout` and `lift sim wgsl`.
 
 use std::path::{Path, PathBuf};
 
 use super::write_atomic;
 use anyhow::{Context, Result, bail};
-use clap::Subcommand;
+use clap::{Args, Subcommand};
 use serde::Serialize;
 
+use lift::envs::joystick::{JoystickKernels, frames, task_params};
+use lift::envs::{TaskConfig, TerrainKind, rough_terrain};
 use lift::robot::RobotModel;
+use lift::sim::kernels::StepPhysics;
 use lift::sim::{SimConfig, Simulator, Terrain};
 
 #[derive(Subcommand, Debug)]
 pub enum SimCommand {
     /// Run the simulator with PD targets = default pose + actions; write per-step JSONL.
-    Rollout {
+    Rollout(RolloutArgs),
+    /// Print the step kernel's WGSL as compiled for a robot (includes resolved, the step
+    /// generated for its tree in place), or with --task the task kernels' WGSL.
+    Wgsl {
         /// Built-in robot or sidecar path.
         robot: String,
-        #[arg(long, default_value_t = 1)]
-        envs: usize,
-        /// Control steps.
-        #[arg(long, default_value_t = 100)]
-        steps: usize,
-        /// A keyframe name, or a JSON file holding the initial q (nq numbers).
-        #[arg(long, default_value = "home")]
-        init: String,
-        /// `zero`, or a JSON file: an array of per-step actions (nu numbers each; the last
-        /// one repeats when there are fewer than --steps).
-        #[arg(long, default_value = "zero")]
-        actions: String,
-        /// Heightfield terrain (random rough patch) instead of the plane.
+        /// A task on this robot (`lift env list`): print its kernels' source instead (builds
+        /// the simulator, so it needs an adapter).
         #[arg(long)]
-        rough: bool,
+        task: Option<String>,
+        /// Write to this file instead of stdout.
         #[arg(long)]
-        out: PathBuf,
-        /// Write every env, not only env 0.
-        #[arg(long)]
-        all: bool,
+        out: Option<PathBuf>,
     },
+}
+
+#[derive(Args, Debug)]
+pub struct RolloutArgs {
+    /// Built-in robot or sidecar path.
+    robot: String,
+    #[arg(long, default_value_t = 1)]
+    envs: usize,
+    /// Control steps.
+    #[arg(long, default_value_t = 100)]
+    steps: usize,
+    /// A keyframe name, or a JSON file holding the initial q (nq numbers).
+    #[arg(long, default_value = "home")]
+    init: String,
+    /// `zero`, or a JSON file: an array of per-step actions (nu numbers each; the last
+    /// one repeats when there are fewer than --steps).
+    #[arg(long, default_value = "zero")]
+    actions: String,
+    /// Heightfield terrain (random rough patch) instead of the plane.
+    #[arg(long)]
+    rough: bool,
+    #[arg(long)]
+    out: PathBuf,
+    /// Write every env, not only env 0.
+    #[arg(long)]
+    all: bool,
 }
 
 #[derive(Serialize)]
@@ -71,7 +90,48 @@ fn numbers(v: &serde_json::Value, file: &str, field: &str, len: usize) -> Result
 }
 
 pub fn run(adapter: &str, cmd: SimCommand) -> Result<()> {
-    let SimCommand::Rollout { robot, envs, steps, init, actions, rough, out, all } = cmd;
+    match cmd {
+        SimCommand::Rollout(args) => rollout(adapter, args),
+        SimCommand::Wgsl { robot, task, out } => {
+            let model = RobotModel::load(&robot)?;
+            let source = match task {
+                None => StepPhysics::source_for(&model)?,
+                Some(task) => task_source(adapter, model, &task)?,
+            };
+            match out {
+                Some(path) => {
+                    write_atomic(&path, source.as_bytes())?;
+                    eprintln!("wrote {} lines of WGSL to {}", source.lines().count(), path.display());
+                }
+                None => print!("{source}"),
+            }
+            Ok(())
+        }
+    }
+}
+
+/// The task kernels' source for `task` on `model`, built as `VecEnv::new` builds it.
+fn task_source(adapter: &str, model: RobotModel, task: &str) -> Result<String> {
+    let config = TaskConfig::preset(task)?;
+    config.validate()?;
+    let task_robot = RobotModel::load(&config.robot)?;
+    if task_robot.name != model.name {
+        bail!("--task {task} runs on robot `{}`, not `{}`", config.robot, model.name);
+    }
+    let terrain = match config.terrain {
+        TerrainKind::Flat => Terrain::default(),
+        TerrainKind::Rough => rough_terrain(config.terrain_seed),
+    };
+    let sim_config = SimConfig { friction: config.nominal_friction, ..SimConfig::default() };
+    let set = frames(&model, &config)?;
+    let params = task_params(&config, &model, &terrain, 1, sim_config.ctrl_dt(), sim_config.gravity)?;
+    let ctx = super::context(adapter)?;
+    let sim = Simulator::new(&ctx, model, sim_config, terrain, 1)?;
+    Ok(JoystickKernels::source(&sim, &config, &set, &params)?)
+}
+
+fn rollout(adapter: &str, args: RolloutArgs) -> Result<()> {
+    let RolloutArgs { robot, envs, steps, init, actions, rough, out, all } = args;
     if envs == 0 {
         bail!("--envs must be >= 1");
     }

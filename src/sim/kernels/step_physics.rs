@@ -8,6 +8,7 @@ use crate::gpu::layout::KernelInfo;
 use crate::gpu::shader::{compose_with, raw};
 use crate::gpu::{Binding, ComputeKernel, GpuBuffer, GpuContext, GpuError, uniform_buffer, workgroups_for};
 use crate::gpu_struct;
+use crate::robot::RobotModel;
 use crate::sim::codegen::{Topology, step_env_wgsl};
 use crate::sim::config::SimConfig;
 use crate::sim::model::{ModelBuffers, ModelSizes};
@@ -91,6 +92,12 @@ impl StepPhysics {
             Self::GENERATED => Some(step.clone()),
             _ => raw(p).map(str::to_string),
         })
+    }
+
+    /// The kernel's WGSL for a robot model, exactly as `new` compiles it for that model's
+    /// buffers (includes resolved, the generated step in place); no device needed.
+    pub fn source_for(model: &RobotModel) -> Result<String, GpuError> {
+        Self::source(&ModelSizes::of(model), &Topology::of(model))
     }
 
     pub fn new(
