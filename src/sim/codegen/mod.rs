@@ -1,0 +1,17 @@
+//! WGSL generated from a robot's kinematic tree: the physics step, one module per stage, with
+//! every loop over bodies, dofs and solver rows unrolled and every index a constant, and the task
+//! kernels' forward kinematics. docs/codegen.md: why, what is baked in, the emitted names.
+
+mod dynamics;
+mod emitter;
+mod factorization;
+mod integrate;
+mod kinematics;
+mod rows;
+mod solver;
+mod step;
+mod topology;
+
+pub use kinematics::kinematics_wgsl;
+pub use step::step_env_wgsl;
+pub use topology::{Kind, Topology};
