@@ -1,42 +1,60 @@
-//! `lift sim rollout`.
+//! `lift sim rollout` and `lift sim wgsl`.
 
 use std::path::{Path, PathBuf};
 
 use super::write_atomic;
 use anyhow::{Context, Result, bail};
-use clap::Subcommand;
+use clap::{Args, Subcommand};
 use serde::Serialize;
 
+use lift::envs::TaskConfig;
+use lift::envs::joystick::JoystickKernels;
 use lift::robot::RobotModel;
+use lift::sim::kernels::StepPhysics;
 use lift::sim::{SimConfig, Simulator, Terrain};
 
 #[derive(Subcommand, Debug)]
 pub enum SimCommand {
     /// Run the simulator with PD targets = default pose + actions; write per-step JSONL.
-    Rollout {
+    Rollout(RolloutArgs),
+    /// Print the step kernel's WGSL as compiled for a robot (includes resolved, the step
+    /// generated for its tree in place), or with --task the task kernels' WGSL.
+    Wgsl {
         /// Built-in robot or sidecar path.
         robot: String,
-        #[arg(long, default_value_t = 1)]
-        envs: usize,
-        /// Control steps.
-        #[arg(long, default_value_t = 100)]
-        steps: usize,
-        /// A keyframe name, or a JSON file holding the initial q (nq numbers).
-        #[arg(long, default_value = "home")]
-        init: String,
-        /// `zero`, or a JSON file: an array of per-step actions (nu numbers each; the last
-        /// one repeats when there are fewer than --steps).
-        #[arg(long, default_value = "zero")]
-        actions: String,
-        /// The rough tasks' heightfield terrain (seed 1) instead of the plane.
+        /// A task on this robot (`lift env list`): print its kernels' source instead.
         #[arg(long)]
-        rough: bool,
+        task: Option<String>,
+        /// Write to this file instead of stdout.
         #[arg(long)]
-        out: PathBuf,
-        /// Write every env, not only env 0.
-        #[arg(long)]
-        all: bool,
+        out: Option<PathBuf>,
     },
+}
+
+#[derive(Args, Debug)]
+pub struct RolloutArgs {
+    /// Built-in robot or sidecar path.
+    robot: String,
+    #[arg(long, default_value_t = 1)]
+    envs: usize,
+    /// Control steps.
+    #[arg(long, default_value_t = 100)]
+    steps: usize,
+    /// A keyframe name, or a JSON file holding the initial q (nq numbers).
+    #[arg(long, default_value = "home")]
+    init: String,
+    /// `zero`, or a JSON file: an array of per-step actions (nu numbers each; the last
+    /// one repeats when there are fewer than --steps).
+    #[arg(long, default_value = "zero")]
+    actions: String,
+    /// The rough tasks' heightfield terrain (seed 1) instead of the plane.
+    #[arg(long)]
+    rough: bool,
+    #[arg(long)]
+    out: PathBuf,
+    /// Write every env, not only env 0.
+    #[arg(long)]
+    all: bool,
 }
 
 #[derive(Serialize)]
@@ -71,7 +89,37 @@ fn numbers(v: &serde_json::Value, file: &str, field: &str, len: usize) -> Result
 }
 
 pub fn run(adapter: &str, cmd: SimCommand) -> Result<()> {
-    let SimCommand::Rollout { robot, envs, steps, init, actions, rough, out, all } = cmd;
+    match cmd {
+        SimCommand::Rollout(args) => rollout(adapter, args),
+        SimCommand::Wgsl { robot, task, out } => {
+            let model = RobotModel::load(&robot)?;
+            let source = match task {
+                None => StepPhysics::source_for(&model)?,
+                Some(task) => task_source(&model, &task)?,
+            };
+            match out {
+                Some(path) => {
+                    write_atomic(&path, source.as_bytes())?;
+                    eprintln!("wrote {} lines of WGSL to {}", source.lines().count(), path.display());
+                }
+                None => print!("{source}"),
+            }
+            Ok(())
+        }
+    }
+}
+
+/// The task kernels' source for `task` on `model` (generated on the CPU, as `VecEnv` builds it).
+fn task_source(model: &RobotModel, task: &str) -> Result<String> {
+    let config = TaskConfig::preset(task)?;
+    if config.robot != model.name {
+        bail!("--task {task} runs on robot `{}`, not `{}`", config.robot, model.name);
+    }
+    Ok(JoystickKernels::source_for(model, &config)?)
+}
+
+fn rollout(adapter: &str, args: RolloutArgs) -> Result<()> {
+    let RolloutArgs { robot, envs, steps, init, actions, rough, out, all } = args;
     if envs == 0 {
         bail!("--envs must be >= 1");
     }

@@ -10,7 +10,8 @@ use crate::gpu::shader::{compose_with, raw};
 use crate::gpu::{Binding, ComputeKernel, GpuBuffer, GpuContext, workgroups_for};
 use crate::gpu_struct;
 use crate::robot::RobotModel;
-use crate::sim::{Simulator, Terrain};
+use crate::sim::codegen::Topology;
+use crate::sim::{ModelSizes, Simulator, Terrain};
 
 use super::EnvError;
 use super::joystick_include::task_include;
@@ -623,15 +624,27 @@ impl JoystickKernels {
             .collect()
     }
 
-    /// The kernel source for a model, its task and its sensor frames.
-    pub fn source(sim: &Simulator, config: &TaskConfig, set: &FrameSet) -> Result<String, EnvError> {
-        let consts = sim.buffers.sizes.wgsl();
-        let include = task_include(&sim.buffers.topology, config, set, sim.model.nu())?;
+    /// The kernel source for a model (its sizes and topology), its task and its sensor frames.
+    pub fn source(
+        sizes: &ModelSizes,
+        topology: &Topology,
+        config: &TaskConfig,
+        set: &FrameSet,
+    ) -> Result<String, EnvError> {
+        let consts = sizes.wgsl();
+        let include = task_include(topology, config, set, sizes.nu)?;
         Ok(compose_with(Self::SHADER, &|p| match p {
             "sim/model_sizes.wgsl" => Some(consts.clone()),
             Self::GENERATED => Some(include.clone()),
             _ => raw(p).map(str::to_string),
         })?)
+    }
+
+    /// The kernel source of `config` on `model`, on the CPU (`lift sim wgsl --task`).
+    pub fn source_for(model: &RobotModel, config: &TaskConfig) -> Result<String, EnvError> {
+        config.validate()?;
+        let set = frames(model, config)?;
+        Self::source(&ModelSizes::of(model), &Topology::of(model), config, &set)
     }
 
     pub fn new(
@@ -642,7 +655,7 @@ impl JoystickKernels {
         params_buf: &wgpu::Buffer,
         b: &TaskBuffers<'_>,
     ) -> Result<Self, EnvError> {
-        let source = Self::source(sim, config, set)?;
+        let source = Self::source(&sim.buffers.sizes, &sim.buffers.topology, config, set)?;
         use Binding::{ReadOnly as R, ReadWrite as W, Uniform as U};
         let layout = [U, R, R, R, R, W, W, W, W, W, R, W, W, W, W, R];
         let pre = ComputeKernel::from_source(ctx, Self::SHADER, &source, "pre_step", &layout)?;
