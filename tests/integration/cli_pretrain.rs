@@ -125,29 +125,25 @@ fn pretrain_with_overrides_evaluates_periodically_and_lift_eval_reads_the_checkp
 #[test]
 fn a_bad_override_file_is_an_error_naming_file_and_key() {
     let dir = scratch("bad");
-    let cfg = dir.join("typo.toml");
-    std::fs::write(&cfg, "[train.sac]\nbatch_size = 64\n").unwrap();
-    let out = lift()
-        .args(["pretrain", "--task", "pendulum", "--steps", "16", "--config"])
-        .arg(&cfg)
-        .arg("--out")
-        .arg(dir.join("run"))
-        .output()
-        .unwrap();
+    // `lift pretrain` of `task` with an override file `name` holding `text`.
+    let pretrain_with = |task: &str, name: &str, text: &str| {
+        let cfg = dir.join(name);
+        std::fs::write(&cfg, text).unwrap();
+        lift()
+            .args(["pretrain", "--task", task, "--steps", "16", "--config"])
+            .arg(&cfg)
+            .arg("--out")
+            .arg(dir.join("run"))
+            .output()
+            .unwrap()
+    };
+    let out = pretrain_with("pendulum", "typo.toml", "[train.sac]\nbatch_size = 64\n");
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("typo.toml") && err.contains("batch_size"), "{err}");
     assert!(!dir.join("run").exists(), "nothing is written for a rejected configuration");
     // A misspelt [sim] key names the file and the key.
-    let cfg = dir.join("sim.toml");
-    std::fs::write(&cfg, "[sim]\nsolver_iteratons = 5\n").unwrap();
-    let out = lift()
-        .args(["pretrain", "--task", "t1-lowdim-joystick", "--steps", "16", "--config"])
-        .arg(&cfg)
-        .arg("--out")
-        .arg(dir.join("run"))
-        .output()
-        .unwrap();
+    let out = pretrain_with("t1-lowdim-joystick", "sim.toml", "[sim]\nsolver_iteratons = 5\n");
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
