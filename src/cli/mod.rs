@@ -58,8 +58,8 @@ pub fn write_atomic(path: &std::path::Path, body: &[u8]) -> Result<()> {
 
 /// Parse the `--adapter` value and create the device.
 pub fn context(adapter: &str) -> Result<GpuContext> {
-    let choice: AdapterChoice = adapter.parse()?;
-    Ok(GpuContext::new(choice)?)
+    let choice: AdapterChoice = adapter.parse().context("--adapter (or LIFT_ADAPTER)")?;
+    GpuContext::new(choice).with_context(|| format!("--adapter {choice}"))
 }
 
 pub fn run() -> Result<()> {

@@ -53,11 +53,11 @@ impl AdapterChoice {
 /// Errors of device creation and GPU I/O.
 #[derive(Debug, thiserror::Error)]
 pub enum GpuError {
-    #[error("--adapter: unknown value `{0}` (expected auto, gpu or cpu)")]
+    #[error("adapter choice: unknown value `{0}` (expected auto, gpu or cpu)")]
     BadAdapterChoice(String),
     #[error("LIFT_ADAPTER: unknown value `{0}` (expected auto, gpu or cpu)")]
     BadAdapterEnv(String),
-    #[error("no hardware GPU adapter was found (adapters seen: {0}); use --adapter cpu or auto")]
+    #[error("no hardware GPU adapter was found (adapters seen: {0}); choose the `cpu` or `auto` adapter")]
     NoHardwareAdapter(String),
     #[error(
         "no software (CPU) adapter was found (adapters seen: {0}); on Debian install Mesa's Vulkan driver: apt-get install mesa-vulkan-drivers"

@@ -32,9 +32,16 @@ fn cpu_choice_gives_a_software_adapter_and_gpu_choice_errors_without_hardware() 
 }
 
 #[test]
-fn adapter_choice_parses_and_rejects_with_the_flag_name() {
+fn adapter_choice_parses_and_rejects_naming_the_value_and_the_flag() {
     assert_eq!("CPU".parse::<AdapterChoice>().unwrap(), AdapterChoice::Cpu);
     assert_eq!(" auto ".parse::<AdapterChoice>().unwrap(), AdapterChoice::Auto);
+    // The library names its field; the command line adds the flag.
     let e = "tpu".parse::<AdapterChoice>().unwrap_err().to_string();
-    assert!(e.contains("--adapter") && e.contains("tpu"), "{e}");
+    assert!(e.contains("adapter choice") && e.contains("tpu") && !e.contains("--"), "{e}");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_lift"))
+        .args(["--adapter", "tpu", "info"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("--adapter") && err.contains("tpu"), "{err}");
 }
