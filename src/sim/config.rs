@@ -27,6 +27,10 @@ pub struct SimConfig {
     pub friction: f64,
     /// |v| beyond which an env is flagged and frozen (default: 100 m/s or rad/s).
     pub max_speed: f64,
+    /// Report every substep's residual generalized force (contacts, joint limits, damping,
+    /// friction loss: what the world model's known physics leaves out), readable with
+    /// `Simulator::read_residual` (default: false; it costs a write per dof and substep).
+    pub report_residual: bool,
 }
 
 impl Default for SimConfig {
@@ -42,6 +46,7 @@ impl Default for SimConfig {
             friction_impedance: 0.99,
             friction: 0.6,
             max_speed: 100.0,
+            report_residual: false,
         }
     }
 }

@@ -62,6 +62,22 @@ impl Simulator {
         self.state.write_ctrl(ctx, &vec![targets; n])
     }
 
+    /// The residual generalized force of every substep of the last control step, per env:
+    /// `[env][substep][dof]` (`SimConfig::report_residual` must be on).
+    pub fn read_residual(&self, ctx: &GpuContext) -> Result<Vec<Vec<Vec<f32>>>, SimError> {
+        if !self.config.report_residual {
+            return Err(SimError::Config(
+                "the simulator reports residual forces only with report_residual on".into(),
+            ));
+        }
+        let raw = self.kernel.residual_buffer().read(ctx)?;
+        let (n, nv) = (self.num_envs(), self.model.nv);
+        let substeps = self.config.substeps as usize;
+        Ok((0..n)
+            .map(|e| (0..substeps).map(|k| (0..nv).map(|i| raw[(k * nv + i) * n + e]).collect()).collect())
+            .collect())
+    }
+
     /// Record one control step of every env into `pass`.
     pub fn encode_step(&self, pass: &mut wgpu::ComputePass<'_>) {
         self.kernel.encode(pass);

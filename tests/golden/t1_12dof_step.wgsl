@@ -6,7 +6,7 @@
 // tangent rows with an elliptic Coulomb cone and of violated joint-limit rows, MuJoCo-style
 // reference accelerations and regularization), then semi-implicit Euler. docs/contact.md.
 // The body of the step, `step_env()`, is generated for the model's kinematic tree when the
-// pipeline is created (src/sim/codegen.rs): every loop over bodies, dofs and rows unrolled, so
+// pipeline is created (src/sim/codegen/): every loop over bodies, dofs and rows unrolled, so
 // that all per-env scratch lives in registers instead of dynamically indexed arrays.
 // Bindings (group 0):
 //   0 params     uniform SimParams
@@ -19,6 +19,9 @@
 //   7 ctrl       storage read  array<f32>            [NU][num_envs] PD position targets
 //   8 aux        storage rw    array<f32>            [NAUX][num_envs]: status, qacc, actuator
 //                                                    force, contact force (world), warm-start impulses
+//   9 residual   storage rw    array<f32>            [substeps][NV][num_envs] residual generalized
+//                                                    force of each substep, written only when the
+//                                                    step is generated with report_residual (else 1 element)
 // Buffers are component-major (`x[i * num_envs + env]`) so neighbouring invocations touch
 // neighbouring addresses. An env whose status is non-zero is not stepped until it is reset.
 const NB: u32 = 13u;
@@ -257,6 +260,7 @@ struct SimParams {
 @group(0) @binding(6) var<storage, read_write> state: array<f32>;
 @group(0) @binding(7) var<storage, read> ctrl: array<f32>;
 @group(0) @binding(8) var<storage, read_write> aux: array<f32>;
+@group(0) @binding(9) var<storage, read_write> residual: array<f32>;
 
 const WORKGROUP_SIZE: u32 = 64u;
 

@@ -17,3 +17,4 @@ mod sim_reference;
 mod support;
 mod wm_data;
 mod wm_physics;
+mod wm_residual;

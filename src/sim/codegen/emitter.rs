@@ -8,11 +8,13 @@ pub(super) struct Gen<'a> {
     pub(super) t: &'a Topology,
     pub(super) out: String,
     depth: usize,
+    /// Write each substep's residual generalized force (`StepOptions::report_residual`).
+    pub(super) report_residual: bool,
 }
 
 impl<'a> Gen<'a> {
     pub(super) fn new(t: &'a Topology) -> Self {
-        Self { t, out: String::new(), depth: 0 }
+        Self { t, out: String::new(), depth: 0, report_residual: false }
     }
 
     /// One line at the current indentation.

@@ -38,6 +38,9 @@ impl Gen<'_> {
             self.line(format!("v{i} = v_free{i} + dv_constraint{i};"));
             self.line(format!("qacc{i} = (v{i} - v_prev{i}) / sim_dt;"));
         }
+        if self.report_residual {
+            self.residual(&jtl);
+        }
         self.section("contact impulses and forces");
         for c in 0..t.contact_body.len() {
             let (r0, r1, r2) = (3 * c, 3 * c + 1, 3 * c + 2);
@@ -46,6 +49,26 @@ impl Gen<'_> {
             self.line(format!("contact{c}_impulse2 = row{r2}_impulse;"));
             self.line(format!(
                 "contact{c}_force = (contact{c}_normal * row{r0}_impulse + contact{c}_tangent1 * row{r1}_impulse + contact{c}_tangent2 * row{r2}_impulse) / sim_dt;"
+            ));
+        }
+    }
+
+    /// The substep's residual generalized force, what the known physics (M, C + G and the PD
+    /// actuation) leaves out: `Jᵀλ / sim_dt − c ⊙ v`, the constraint impulses (contacts, joint
+    /// limits) and the implicit damping and friction loss at the new velocity, so that
+    /// `(M + armature)(v − v_prev) / sim_dt = τ − (C + G) + residual` holds exactly
+    /// (docs/wm.md). Stored as `residual[(substep · NV + dof) · N + env]`.
+    fn residual(&mut self, jtl: &[String]) {
+        let t = self.t;
+        self.section("residual generalized force (contacts, limits, damping, friction loss)");
+        for (i, impulse) in jtl.iter().enumerate() {
+            let passive = t
+                .actuated
+                .iter()
+                .position(|&(b, _)| t.v_index[b] == i)
+                .map_or(String::new(), |k| format!(" - actuator{k}_damping_eff * v{i}"));
+            self.line(format!(
+                "residual[(substep * NV + {i}u) * n_envs + env_id] = ({impulse}) / sim_dt{passive};"
             ));
         }
     }

@@ -13,5 +13,5 @@ mod step;
 mod topology;
 
 pub use kinematics::kinematics_wgsl;
-pub use step::step_env_wgsl;
+pub use step::{StepOptions, step_env_wgsl, step_env_wgsl_with};
 pub use topology::{Kind, Topology};

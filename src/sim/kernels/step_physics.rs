@@ -9,7 +9,7 @@ use crate::gpu::shader::{compose_with, raw};
 use crate::gpu::{Binding, ComputeKernel, GpuBuffer, GpuContext, GpuError, uniform_buffer, workgroups_for};
 use crate::gpu_struct;
 use crate::robot::RobotModel;
-use crate::sim::codegen::{Topology, step_env_wgsl};
+use crate::sim::codegen::{StepOptions, Topology, step_env_wgsl_with};
 use crate::sim::config::SimConfig;
 use crate::sim::model::{ModelBuffers, ModelSizes};
 use crate::sim::state::SimState;
@@ -68,6 +68,9 @@ pub struct StepPhysics {
     group: wgpu::BindGroup,
     _params: wgpu::Buffer,
     _terrain: GpuBuffer<f32>,
+    /// [substeps][NV][N] residual generalized forces when `SimConfig::report_residual`, else
+    /// one unused element.
+    residual: GpuBuffer<f32>,
     num_envs: usize,
 }
 
@@ -84,9 +87,9 @@ impl StepPhysics {
     pub const GENERATED: &'static str = "sim/step_generated.wgsl";
 
     /// The kernel's WGSL specialised to a model: its sizes and the step generated for its tree.
-    pub fn source(sizes: &ModelSizes, topology: &Topology) -> Result<String, GpuError> {
+    pub fn source(sizes: &ModelSizes, topology: &Topology, options: StepOptions) -> Result<String, GpuError> {
         let consts = sizes.wgsl();
-        let step = step_env_wgsl(topology);
+        let step = step_env_wgsl_with(topology, options);
         compose_with(Self::SHADER, &|p| match p {
             "sim/model_sizes.wgsl" => Some(consts.clone()),
             Self::GENERATED => Some(step.clone()),
@@ -97,7 +100,7 @@ impl StepPhysics {
     /// The kernel's WGSL for a robot model, exactly as `new` compiles it for that model's
     /// buffers (includes resolved, the generated step in place); no device needed.
     pub fn source_for(model: &RobotModel) -> Result<String, GpuError> {
-        Self::source(&ModelSizes::of(model), &Topology::of(model))
+        Self::source(&ModelSizes::of(model), &Topology::of(model), StepOptions::default())
     }
 
     pub fn new(
@@ -107,7 +110,8 @@ impl StepPhysics {
         config: &SimConfig,
         terrain: &Terrain,
     ) -> Result<Self, GpuError> {
-        let source = Self::source(&model.sizes, &model.topology)?;
+        let options = StepOptions { report_residual: config.report_residual };
+        let source = Self::source(&model.sizes, &model.topology, options)?;
         let kernel = ComputeKernel::from_source(
             ctx,
             Self::SHADER,
@@ -123,8 +127,15 @@ impl StepPhysics {
                 Binding::ReadWrite,
                 Binding::ReadOnly,
                 Binding::ReadWrite,
+                Binding::ReadWrite,
             ],
         )?;
+        let residual_len = if config.report_residual {
+            config.substeps as usize * model.sizes.nv * state.num_envs
+        } else {
+            1
+        };
+        let residual = GpuBuffer::zeroed(ctx, "residual forces", residual_len)?;
         let (kind, nx, ny, cell, origin, samples) = terrain.gpu_fields();
         let terrain_buf = GpuBuffer::from_slice(ctx, "terrain heights", &samples)?;
         let p = SimParams {
@@ -160,9 +171,15 @@ impl StepPhysics {
                 state.state.raw(),
                 state.ctrl.raw(),
                 state.aux.raw(),
+                residual.raw(),
             ],
         )?;
-        Ok(Self { kernel, group, _params: params, _terrain: terrain_buf, num_envs: state.num_envs })
+        Ok(Self { kernel, group, _params: params, _terrain: terrain_buf, residual, num_envs: state.num_envs })
+    }
+
+    /// The residual forces of the last control step (`SimConfig::report_residual`).
+    pub fn residual_buffer(&self) -> &GpuBuffer<f32> {
+        &self.residual
     }
 
     /// The heightfield samples the kernel reads (one element for a plane).
