@@ -106,3 +106,74 @@ fn kernel_writes_every_entry_of_every_row() {
         }
     }
 }
+
+/// The CPU oracle puts each quantity it is given at the table's offset for that key.
+#[test]
+fn oracle_rows_put_each_quantity_at_its_table_offset() {
+    use lift::envs::Variant;
+    use lift::envs::layout::normalize;
+    use lift::envs::reference::{TaskInput, evaluate};
+    for task in TASKS {
+        let config = TaskConfig::preset(task).unwrap();
+        let model = RobotModel::load(&config.robot).unwrap();
+        let nu = model.nu();
+        let mut q = model.keyframe(&config.keyframe).unwrap().q.clone();
+        q[2] += 0.3;
+        let s = TaskInput {
+            q: q.clone(),
+            v: vec![0.0; model.nv],
+            qacc: vec![0.0; model.nv],
+            tau: (0..nu).map(|k| k as f64 - 3.5).collect(),
+            failed: false,
+            command: [0.4, -0.2, 0.3],
+            frequency: 1.25,
+            phase: [0.3, 0.0],
+            air_time: [0.1, 0.2],
+            last_action: (0..nu).map(|k| 0.01 * k as f64).collect(),
+            action: (0..nu).map(|k| -0.02 * k as f64).collect(),
+            step: 3,
+            last_contact: [0.0; 2],
+            swing_peak: [0.0; 2],
+            contact_force: Vec::new(),
+        };
+        let out = evaluate(&config, &model, &lift::sim::Terrain::default(), 0.02, &s);
+        let [actor, privileged, wm] = layouts(config.variant, nu);
+        assert_eq!(
+            (out.obs.len(), out.privileged.len(), out.wm_state.len()),
+            (actor.dim(), privileged.dim(), wm.dim())
+        );
+        let at = |l: &lift::envs::layout::Layout, row: &[f64], key: &str| -> Vec<f64> {
+            let (o, f) = l.field(key).unwrap_or_else(|| panic!("{task}: no field {key}"));
+            row[o..o + f.len].to_vec()
+        };
+        let close = |a: &[f64], b: &[f64], what: &str| {
+            assert_eq!(a.len(), b.len(), "{task} {what}");
+            for (x, y) in a.iter().zip(b) {
+                assert!((x - y).abs() < 1e-12, "{task} {what}: {a:?} vs {b:?}");
+            }
+        };
+        close(&at(&actor, &out.obs, "COMMAND"), &s.command, "actor command");
+        close(&at(&privileged, &out.privileged, "ACTOR_COMMAND"), &s.command, "privileged command");
+        match config.variant {
+            Variant::SimFinetune => {
+                close(&at(&actor, &out.obs, "ACTION"), &s.action, "actor action");
+                let p = (0.3 + 1.25 * 0.02) % 1.0;
+                close(&at(&wm, &out.wm_state, "GAIT_PROCESS"), &[normalize(p, 0.0, 1.0)], "wm gait process");
+                close(
+                    &at(&wm, &out.wm_state, "GAIT_FREQUENCY"),
+                    &[normalize(1.25, 1.0, 2.0)],
+                    "wm frequency",
+                );
+                close(&at(&wm, &out.wm_state, "HEIGHT"), &[normalize(q[2], 0.0, 0.8)], "wm height");
+                close(&at(&wm, &out.wm_state, "QUAT"), &q[3..7], "wm quaternion");
+                close(&at(&privileged, &out.privileged, "HEIGHT"), &[normalize(q[2], 0.0, 0.8)], "height");
+            }
+            _ => {
+                close(&at(&actor, &out.obs, "LAST_ACTION"), &s.last_action, "actor last action");
+                close(&at(&privileged, &out.privileged, "TORQUE"), &s.tau, "privileged torque");
+                close(&at(&privileged, &out.privileged, "HEIGHT"), &[q[2]], "privileged height");
+                close(&at(&privileged, &out.privileged, "AIR_TIME"), &[0.12, 0.22], "privileged air time");
+            }
+        }
+    }
+}
