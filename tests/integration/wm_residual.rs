@@ -2,7 +2,8 @@
 //! the world model's known physics: with one residual per substep and M, C + G recomputed at
 //! every substep, the f64 known physics reproduces the GPU simulator's control step for T1-12
 //! standing, under walking-like random actions and in a fall. LIFT's once-per-step mode with
-//! the substep-mean residual is reported per state group (a measurement, not a bound).
+//! the substep-mean residual is reported per state group (a measurement, not a bound). And the
+//! codec decodes the task kernel's world-model rows into the simulator's state.
 
 use lift::envs::TaskConfig;
 use lift::robot::RobotModel;
@@ -111,4 +112,55 @@ fn per_substep_known_physics_with_the_reported_residual_is_the_simulator() {
         "once-per-step known physics with the substep-mean residual, max one-step error over all scenarios: height {:.2e} m, quaternion {:.2e}, joints {:.2e} rad, base velocity {:.2e} m/s, angular velocity {:.2e} rad/s, joint velocity {:.2e} rad/s",
         once_errors[0], once_errors[1], once_errors[2], once_errors[3], once_errors[4], once_errors[5]
     );
+}
+
+/// The codec decodes the task kernel's own world-model rows into the simulator's state: on
+/// `t1-lowdim-sim-finetune` under random actions (with auto-resets), every row decodes to the
+/// env's (q, v) up to f32 rounding of the normalization (base x, y excepted: the row has none),
+/// and the carried action is the one just executed.
+#[test]
+fn the_codec_decodes_the_kernels_world_model_rows_into_the_simulator_state() {
+    let Some(ctx) = crate::gpu!() else { return };
+    let config = TaskConfig::preset("t1-lowdim-sim-finetune").unwrap();
+    let model = RobotModel::load(&config.robot).unwrap();
+    let codec = lift::wm::WmCodec::new(&config, &model, 0.02).unwrap();
+    let mut env = lift::envs::VecEnv::new(ctx, config, 16).unwrap();
+    env.reset(ctx, 5).unwrap();
+    let mut rng = Rng::new(2);
+    let (nq, nv, nu) = (model.nq, model.nv, model.nu());
+    let mut checked = 0;
+    for _ in 0..20 {
+        let actions: Vec<f32> = (0..16 * nu).map(|_| rng.uniform(-1.0, 1.0) as f32).collect();
+        env.write_actions(ctx, &actions).unwrap();
+        env.step(ctx, 1);
+        let rows = env.cur.read(ctx).unwrap();
+        let (qs, vs) = env.sim.state.read_all(ctx).unwrap();
+        let done = env.rdone.read(ctx).unwrap();
+        let wm_at = env.obs_dim + env.priv_dim;
+        for e in 0..16 {
+            let row: Vec<f64> =
+                rows[e * env.row + wm_at..(e + 1) * env.row].iter().map(|&x| x as f64).collect();
+            let s = codec.decode(&row);
+            for i in 2..nq {
+                assert!(
+                    (s.q[i] - qs[e][i] as f64).abs() < 2e-6,
+                    "env {e}: q[{i}] {} vs {}",
+                    s.q[i],
+                    qs[e][i]
+                );
+            }
+            for i in 0..nv {
+                let tol = 2e-5 * (1.0 + (vs[e][i] as f64).abs());
+                assert!((s.v[i] - vs[e][i] as f64).abs() < tol, "env {e}: v[{i}] {} vs {}", s.v[i], vs[e][i]);
+            }
+            // A continuing env carries the action it executed; a reset one starts from zero.
+            let ended = done[3 * e + 1] > 0.0 || done[3 * e + 2] > 0.0;
+            for k in 0..nu {
+                let want = if ended { 0.0 } else { actions[e * nu + k].clamp(-1.0, 1.0) as f64 };
+                assert!((s.carried.action[k] - want).abs() < 1e-6, "env {e}: action {k}");
+            }
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 320);
 }
