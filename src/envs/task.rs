@@ -67,6 +67,27 @@ pub const PLAYGROUND_TERMS: [&str; 26] = [
     "feet_distance",
 ];
 
+/// The privileged-row entries of the velocity-tracking quantities (`TaskConfig::tracking_reader`):
+/// command vx, vy, ωz, then the measured vx, vy, ωz, each with its normalization bounds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrackingReader {
+    entries: [(usize, Option<[f64; 2]>); 6],
+}
+
+impl TrackingReader {
+    /// (command, measured) of one privileged row.
+    pub fn read(&self, row: &[f32]) -> ([f64; 3], [f64; 3]) {
+        let v = self.entries.map(|(at, bounds)| {
+            let y = row.get(at).copied().unwrap_or(0.0) as f64;
+            match bounds {
+                Some([lo, hi]) => super::layout::denormalize(y, lo, hi),
+                None => y,
+            }
+        });
+        ([v[0], v[1], v[2]], [v[3], v[4], v[5]])
+    }
+}
+
 /// Which observation layout, gait clock and reward formulas the kernel uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -630,21 +651,32 @@ impl TaskConfig {
     }
 
     /// From a privileged row (noise-free): the command (vx, vy, ωz) and the base's measured
-    /// (vx, vy, ωz) in the IMU frame, for the velocity-tracking error of evaluations. The
-    /// entries are found through the layout table (normalized entries mapped back).
+    /// (vx, vy, ωz) in the IMU frame, for the velocity-tracking error of evaluations. For many
+    /// rows, resolve the entries once with `tracking_reader`.
     pub fn tracking_from_privileged(&self, row: &[f32]) -> ([f64; 3], [f64; 3]) {
+        self.tracking_reader().read(row)
+    }
+
+    /// Where the tracking quantities sit in this task's privileged row (found through the
+    /// layout table once; normalized entries are mapped back when read).
+    pub fn tracking_reader(&self) -> TrackingReader {
         let [_, layout, _] = super::layout::layouts(self.variant, self.robot_nu());
-        let read = |key: &str, i: usize| {
+        let entry = |key: &str, i: usize| {
             let (at, field) = layout.field(key).expect("tracking fields are in every privileged layout");
-            let y = row.get(at + i).copied().unwrap_or(0.0) as f64;
-            match field.entry_bounds(i) {
-                Some([lo, hi]) => super::layout::denormalize(y, lo, hi),
-                None => y,
-            }
+            (at + i, field.entry_bounds(i))
         };
         // The noise-free actor copy where it has the velocimeter, else the sensor block.
         let vel = if layout.field("ACTOR_BASE_VEL").is_some() { "ACTOR_BASE_VEL" } else { "BASE_VEL" };
-        ([0, 1, 2].map(|i| read("ACTOR_COMMAND", i)), [read(vel, 0), read(vel, 1), read("ACTOR_GYRO", 2)])
+        TrackingReader {
+            entries: [
+                entry("ACTOR_COMMAND", 0),
+                entry("ACTOR_COMMAND", 1),
+                entry("ACTOR_COMMAND", 2),
+                entry(vel, 0),
+                entry(vel, 1),
+                entry("ACTOR_GYRO", 2),
+            ],
+        }
     }
 
     /// The Playground settings of a T1Joystick / G1Joystick task.

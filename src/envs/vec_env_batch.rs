@@ -18,11 +18,12 @@ impl BatchEnv for VecEnv {
     }
 
     fn tracking_errors(&self, next_privileged: &[f32]) -> Option<Vec<[f64; 2]>> {
+        let reader = self.config.tracking_reader();
         Some(
             next_privileged
                 .chunks(self.priv_dim)
                 .map(|row| {
-                    let (c, v) = self.config.tracking_from_privileged(row);
+                    let (c, v) = reader.read(row);
                     [((c[0] - v[0]).powi(2) + (c[1] - v[1]).powi(2)).sqrt(), (c[2] - v[2]).abs()]
                 })
                 .collect(),
