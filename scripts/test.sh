@@ -9,4 +9,8 @@ bash scripts/setup.sh
 # `cargo test` also builds target/release/lift; build once, show the adapter, then test.
 cargo test --release --locked --no-run
 ./target/release/lift info
-cargo test --release --locked -- --test-threads 2 "$@"
+# The library's unit tests run one at a time: several draw from burn's process-global random
+# generator, and the checkpoint test re-seeds it to replay an update exactly, so a concurrent
+# draw makes it fail now and then. They take well under a second.
+cargo test --release --locked --lib -- --test-threads 1 "$@"
+cargo test --release --locked --bins --test integration -- --test-threads 2 "$@"
