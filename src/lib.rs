@@ -1,12 +1,13 @@
 //! lift: a GPU-compute engine for humanoid reinforcement learning (the LIFT pipeline) on wgpu.
 //!
-//! Layers, each using only those below it (DESIGN.md): `wm`, `rl` → `envs` → `sim` → `robot`,
+//! Layers, each using only those below it (DESIGN.md): `wm`, `rl` → `envs`, `nn` → `sim` → `robot`,
 //! with `gpu` under `envs` and `sim`.
 
 pub mod bench;
 pub mod envs;
 pub mod gpu;
 pub mod io;
+pub mod nn;
 pub mod rl;
 pub mod robot;
 pub mod sim;
@@ -26,6 +27,7 @@ pub fn mirrored_structs() -> Vec<StructLayout> {
         envs::joystick::FrameParams::layout(),
         envs::joystick::JointParams::layout(),
         envs::pendulum::PendulumParams::layout(),
+        wm::gpu::WmParams::layout(),
     ]
 }
 
@@ -34,5 +36,6 @@ pub fn kernels() -> Vec<KernelInfo> {
     let mut k = vec![sim::kernels::IntegrateQuat::info(), sim::kernels::StepPhysics::info()];
     k.extend(envs::joystick::JoystickKernels::infos());
     k.push(envs::pendulum::PendulumEnv::info());
+    k.extend(wm::gpu::WmGpu::infos());
     k
 }

@@ -81,6 +81,29 @@ pub enum BenchCommand {
         #[arg(long)]
         host_only: bool,
     },
+    /// World-model training-step time (batch, H-step NLL, backward, Adam) and predicted
+    /// transitions/s, for the physics-informed model and the ensemble, on synthetic rows.
+    Wm {
+        #[arg(long, default_value = "t1-lowdim-sim-finetune")]
+        task: String,
+        /// Comma-separated models: physics, ensemble.
+        #[arg(long, default_value = "physics,ensemble", value_delimiter = ',')]
+        models: Vec<String>,
+        /// Comma-separated backends: flex, wgpu.
+        #[arg(long, default_value = "flex,wgpu", value_delimiter = ',')]
+        backends: Vec<String>,
+        #[arg(long, default_value_t = 200)]
+        batch: usize,
+        #[arg(long, default_value_t = 4)]
+        horizon: usize,
+        /// Hidden widths (default: the paper's 4 × 400).
+        #[arg(long, default_value = "400,400,400,400", value_delimiter = ',')]
+        hidden: Vec<usize>,
+        #[arg(long, default_value_t = 10)]
+        reps: usize,
+        #[arg(long, default_value_t = 2)]
+        warmup: usize,
+    },
     /// Simulator env-steps/s and physics-steps/s for a robot at several env counts.
     Sim {
         /// Built-in robot or sidecar path.
@@ -202,6 +225,67 @@ pub fn run(adapter: &str, cmd: BenchCommand) -> Result<()> {
                 );
                 out.push(serde_json::json!({ "bench": "data_path", "path": path, "task": task, "envs": envs,
                     "adapter": ctx.summary.name, "seconds_per_step": secs, "env_steps_per_second": envs as f64 / secs }));
+            }
+            println!("{}", serde_json::to_string_pretty(&out)?);
+            Ok(())
+        }
+        BenchCommand::Wm { task, models, backends, batch, horizon, hidden, reps, warmup } => {
+            if batch == 0 || horizon == 0 || reps == 0 || hidden.is_empty() || hidden.contains(&0) {
+                bail!("--batch, --horizon, --reps and every --hidden width must be positive");
+            }
+            let config = lift::envs::TaskConfig::preset(&task)?;
+            let model = lift::robot::RobotModel::load(&config.robot)?;
+            let sim = lift::envs::VecEnv::default_sim(&config);
+            let step = std::sync::Arc::new(
+                lift::wm::RowStep::new(&config, &model, &sim).with_context(|| format!("--task {task}"))?,
+            );
+            let ctx = context(adapter)?;
+            let mut out = Vec::new();
+            for b in &backends {
+                let backend =
+                    TrainBackend::resolve(b.parse().with_context(|| format!("--backends {b}"))?, &ctx);
+                let (device, spec) = match backend {
+                    TrainBackend::Flex => {
+                        (burn::tensor::Device::flex(), lift::wm::StepSpec::cpu(step.clone()))
+                    }
+                    TrainBackend::Wgpu => (
+                        ctx.burn_device()?,
+                        lift::wm::StepSpec::with_gpu(step.clone(), &ctx).context("--backends wgpu")?,
+                    ),
+                    TrainBackend::Ndarray => {
+                        bail!("--backends ndarray: the world model runs on flex or wgpu")
+                    }
+                };
+                for m in &models {
+                    let mut cfg = lift::wm::model::WmConfig {
+                        model: m
+                            .parse()
+                            .map_err(anyhow::Error::msg)
+                            .with_context(|| format!("--models {m}"))?,
+                        batch,
+                        horizon,
+                        ..Default::default()
+                    };
+                    cfg.l2 = vec![5e-5; hidden.len() + 1];
+                    cfg.hidden = hidden.clone();
+                    let r = lift::wm::bench::bench(
+                        spec.clone(),
+                        cfg,
+                        &backend.to_string(),
+                        &device,
+                        reps,
+                        warmup,
+                    )?;
+                    eprintln!(
+                        "{} on {backend} ({}): {:.1} ms per training step (best {:.1}), {:.0} predicted transitions/s",
+                        r.model,
+                        ctx.summary.name,
+                        r.step_s_median * 1e3,
+                        r.step_s_best * 1e3,
+                        r.predicted_per_s
+                    );
+                    out.push(serde_json::json!({ "bench": "wm", "adapter": ctx.summary.name, "result": r }));
+                }
             }
             println!("{}", serde_json::to_string_pretty(&out)?);
             Ok(())

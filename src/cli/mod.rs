@@ -7,6 +7,7 @@ mod info;
 mod model;
 mod pretrain;
 mod sim;
+mod wm;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
@@ -48,6 +49,9 @@ pub enum Command {
     /// Evaluate a pretraining run's checkpoint: deterministic actions, one episode per env;
     /// return, episode length, terminations, velocity-tracking error (JSON on stdout).
     Eval(pretrain::EvalArgs),
+    /// The world model: train it on transition logs, evaluate its multi-step error, predict.
+    #[command(subcommand)]
+    Wm(wm::WmCommand),
 }
 
 /// Write `body` to `path` atomically (temporary file + rename): an interrupted run never
@@ -72,5 +76,6 @@ pub fn run() -> Result<()> {
         Command::Eval(args) => pretrain::eval(&cli.adapter, args),
         Command::Model(cmd) => model::run(cmd),
         Command::Sim(cmd) => sim::run(&cli.adapter, cmd),
+        Command::Wm(cmd) => wm::run(&cli.adapter, cmd),
     }
 }

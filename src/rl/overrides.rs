@@ -1,7 +1,7 @@
 //! Override files (TOML): partial overrides of a run's settings on top of its preset. The file
 //! may hold a `[train]` table (fields of `TrainConfig`, with `[train.sac]` for `SacConfig`), a
 //! `[task]` table (fields of `envs::TaskConfig`, nested tables for its nested fields), a
-//! `[sim]` table (fields of `sim::SimConfig`) and a top-level `envs`. Only the keys given change; an unknown key or a value of the wrong type is
+//! `[sim]` table (fields of `sim::SimConfig`), a `[wm]` table (fields of `wm::WmConfig`) and a top-level `envs`. Only the keys given change; an unknown key or a value of the wrong type is
 //! an error naming the file and the key.
 
 use std::path::{Path, PathBuf};
@@ -16,6 +16,8 @@ pub struct Overrides {
     pub train: Option<toml::Table>,
     pub task: Option<toml::Table>,
     pub sim: Option<toml::Table>,
+    /// `[wm]`: fields of `wm::WmConfig` (`lift wm train`).
+    pub wm: Option<toml::Table>,
     pub envs: Option<usize>,
 }
 
@@ -42,16 +44,19 @@ impl Overrides {
                 Some(_) => Err(err(path, format!("`{key}` must be a table ([{key}])"))),
             }
         };
-        let (train, task, sim) = (take("train")?, take("task")?, take("sim")?);
+        let (train, task, sim, wm) = (take("train")?, take("task")?, take("sim")?, take("wm")?);
         let envs = match table.remove("envs") {
             None => None,
             Some(toml::Value::Integer(n)) if n > 0 => Some(n as usize),
             Some(v) => return Err(err(path, format!("`envs` must be a positive integer, got {v}"))),
         };
         if let Some(k) = table.keys().next() {
-            return Err(err(path, format!("unknown key `{k}` (expected [train], [task], [sim] or envs)")));
+            return Err(err(
+                path,
+                format!("unknown key `{k}` (expected [train], [task], [sim], [wm] or envs)"),
+            ));
         }
-        Ok(Self { path: path.to_path_buf(), train, task, sim, envs })
+        Ok(Self { path: path.to_path_buf(), train, task, sim, wm, envs })
     }
 
     /// `base` with the `[section]` keys of the file applied.
@@ -78,6 +83,7 @@ impl Overrides {
             "train" => Ok(&self.train),
             "task" => Ok(&self.task),
             "sim" => Ok(&self.sim),
+            "wm" => Ok(&self.wm),
             _ => Err(err(&self.path, format!("no section `{section}`"))),
         }
     }

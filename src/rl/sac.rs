@@ -4,37 +4,14 @@
 //! averaging, the temperature α tuned towards a target entropy −coef·|A|, AdamW.
 
 use burn::module::{Module, Param};
-use burn::nn::{Linear, LinearConfig};
 use burn::optim::{AdamWConfig, GradientsParams, ModuleOptimizer};
-use burn::tensor::activation::silu;
 use burn::tensor::{Device, Distribution, Tensor, TensorData};
+
+pub use crate::nn::Mlp;
 
 use super::dist::{mean_action, sample_tanh_gaussian};
 use super::polyak::polyak_update;
 use super::replay::Batch;
-
-/// An MLP with swish (SiLU) hidden activations and a linear output.
-#[derive(Module, Debug)]
-pub struct Mlp {
-    layers: Vec<Linear>,
-}
-
-impl Mlp {
-    pub fn new(sizes: &[usize], device: &Device) -> Self {
-        Self { layers: sizes.windows(2).map(|w| LinearConfig::new(w[0], w[1]).init(device)).collect() }
-    }
-
-    pub fn forward(&self, mut x: Tensor<2>) -> Tensor<2> {
-        let last = self.layers.len() - 1;
-        for (i, l) in self.layers.iter().enumerate() {
-            x = l.forward(x);
-            if i < last {
-                x = silu(x);
-            }
-        }
-        x
-    }
-}
 
 /// The policy: observation → (pre-squash mean, log-std) of each action dimension.
 #[derive(Module, Debug)]

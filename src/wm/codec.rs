@@ -42,33 +42,35 @@ pub struct WmCodec {
     pub nq: usize,
     pub nv: usize,
     /// q and v index of each actuated joint (action order), and its range.
-    joint_q: Vec<usize>,
-    joint_v: Vec<usize>,
+    pub(super) joint_q: Vec<usize>,
+    pub(super) joint_v: Vec<usize>,
     joint_ranges: Vec<(f64, f64)>,
     /// The IMU point in the root body's frame (the velocimeter measures its velocity).
-    imu_offset: DVec3,
+    pub(super) imu_offset: DVec3,
     /// Base x, y of decoded states (absolute position is not in the row).
     pub base_xy: [f64; 2],
     /// Control period (s) the clock advances by.
     pub ctrl_dt: f64,
-    at: Offsets,
+    pub(super) at: Offsets,
+    /// d(stored row value) / d(raw value) of every row entry (the scale maps are affine).
+    pub(super) slope: Vec<f64>,
 }
 
 /// Offsets of the fields the codec reads and writes.
 #[derive(Clone, Debug)]
-struct Offsets {
-    gravity: usize,
-    gyro: usize,
-    joint_pos: usize,
-    joint_vel: usize,
-    command: usize,
-    clock: usize,
-    action: usize,
-    quat: usize,
-    base_vel: usize,
-    height: usize,
-    gait_process: usize,
-    gait_frequency: usize,
+pub(super) struct Offsets {
+    pub(super) gravity: usize,
+    pub(super) gyro: usize,
+    pub(super) joint_pos: usize,
+    pub(super) joint_vel: usize,
+    pub(super) command: usize,
+    pub(super) clock: usize,
+    pub(super) action: usize,
+    pub(super) quat: usize,
+    pub(super) base_vel: usize,
+    pub(super) height: usize,
+    pub(super) gait_process: usize,
+    pub(super) gait_frequency: usize,
 }
 
 impl WmCodec {
@@ -118,7 +120,7 @@ impl WmCodec {
         };
         let bodies: Vec<_> = model.actuated.iter().map(|&b| &model.bodies[b]).collect();
         let base_xy = model.keyframe(&config.keyframe).map_or([0.0, 0.0], |k| [k.q[0], k.q[1]]);
-        Ok(Self {
+        let mut codec = Self {
             nq: model.nq,
             nv: model.nv,
             joint_q: bodies.iter().map(|b| b.q_index).collect(),
@@ -129,7 +131,22 @@ impl WmCodec {
             ctrl_dt,
             layout,
             at,
-        })
+            slope: Vec::new(),
+        };
+        let mut slope = Vec::with_capacity(codec.dim());
+        let mut row = vec![0.0; codec.dim()];
+        let mut at = 0;
+        for f in &codec.layout.fields {
+            for i in 0..f.len {
+                codec.store(&mut row, at, i, 1.0);
+                let one = row[at + i];
+                codec.store(&mut row, at, i, 0.0);
+                slope.push(one - row[at + i]);
+            }
+            at += f.len;
+        }
+        codec.slope = slope;
+        Ok(codec)
     }
 
     pub fn dim(&self) -> usize {
@@ -152,7 +169,7 @@ impl WmCodec {
     }
 
     /// Raw value of entry `i` of the field at offset `at`.
-    fn raw(&self, row: &[f64], at: usize, i: usize) -> f64 {
+    pub(super) fn raw(&self, row: &[f64], at: usize, i: usize) -> f64 {
         let y = row[at + i];
         match &self.field(at).scale {
             Scale::Raw => y,
@@ -169,7 +186,7 @@ impl WmCodec {
     }
 
     /// Store raw `x` as entry `i` of the field at offset `at`.
-    fn store(&self, row: &mut [f64], at: usize, i: usize, x: f64) {
+    pub(super) fn store(&self, row: &mut [f64], at: usize, i: usize, x: f64) {
         row[at + i] = match &self.field(at).scale {
             Scale::Raw => x,
             Scale::Times(s) => s * x,

@@ -37,6 +37,18 @@ fn bad(path: &Path, what: impl std::fmt::Display) -> WmError {
     WmError::Data(format!("{}: {what}", path.display()))
 }
 
+/// The task a log directory was written for (its manifest's `meta.task`).
+pub fn log_task(dir: &Path) -> Result<String, WmError> {
+    let path = dir.join("manifest.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| bad(&path, format!("cannot read ({e})")))?;
+    let m: Value = serde_json::from_str(&text).map_err(|e| bad(&path, format!("not valid JSON ({e})")))?;
+    m.get("meta")
+        .and_then(|m| m.get("task"))
+        .and_then(Value::as_str)
+        .map(str::to_string)
+        .ok_or_else(|| bad(&path, "missing field `meta.task`"))
+}
+
 /// Open and validate a log directory for a world model of `task` with the given sizes.
 pub fn open_log(dir: &Path, task: &str, state_dim: usize, action_dim: usize) -> Result<LogInfo, WmError> {
     let path = dir.join("manifest.json");
@@ -206,6 +218,19 @@ impl Transitions {
         out
     }
 
+    /// Rows `rows` of the state (`Field::State`), action or next state, concatenated.
+    pub fn gather(&self, field: Field, rows: impl Iterator<Item = usize>) -> Vec<f32> {
+        let mut out = Vec::new();
+        for r in rows {
+            out.extend_from_slice(match field {
+                Field::State => self.state_row(r),
+                Field::Action => self.action_row(r),
+                Field::NextState => self.next_state_row(r),
+            });
+        }
+        out
+    }
+
     /// Row `r` of a field.
     pub fn state_row(&self, r: usize) -> &[f32] {
         &self.state[r * self.state_dim..(r + 1) * self.state_dim]
@@ -216,6 +241,14 @@ impl Transitions {
     pub fn next_state_row(&self, r: usize) -> &[f32] {
         &self.next_state[r * self.state_dim..(r + 1) * self.state_dim]
     }
+}
+
+/// A per-row field of `Transitions`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Field {
+    State,
+    Action,
+    NextState,
 }
 
 /// One H-step training sample: its first row and the per-step loss mask.

@@ -2,12 +2,22 @@
 //! world-model state row and the simulator's generalized state, and the known physics (f64
 //! reference) that the residual network's generalized forces complete (docs/wm.md).
 
+pub mod bench;
+pub mod checkpoint;
 mod codec;
 pub mod data;
+pub mod eval;
+pub mod gpu;
+pub mod model;
+pub mod op;
 mod physics;
+mod step;
+pub mod train;
 
 pub use codec::{Carried, WmCodec, WmState};
+pub use op::{StepSpec, physics_step};
 pub use physics::{Held, KnownPhysics, KnownStep, PdLaw, Recompute, StepGrads, quat_integrate_vjp};
+pub use step::{RowGrads, RowStep};
 
 /// Errors of the world model; messages name the task, robot, file or field.
 #[derive(Debug, thiserror::Error)]

@@ -9,7 +9,9 @@ use std::path::{Path, PathBuf};
 use lift::envs::joystick::JoystickKernels;
 use lift::gpu::layout::StructLayout;
 use lift::gpu::shader::compose_with;
+use lift::sim::codegen::WmPass;
 use lift::sim::kernels::StepPhysics;
+use lift::wm::gpu::WmGpu;
 
 fn shader_root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("shaders")
@@ -52,10 +54,24 @@ fn generated_task_include(task: &str) -> (String, String) {
 const JOYSTICK_TASKS: [&str; 4] =
     ["t1-lowdim-joystick", "t1-lowdim-sim-finetune", "t1-joystick", "g1-joystick"];
 
+/// The world-model step kernels' generated body, for t1-lowdim-sim-finetune.
+fn generated_wm(path: &str) -> String {
+    let config = lift::envs::TaskConfig::preset("t1-lowdim-sim-finetune").unwrap();
+    let model = lift::robot::RobotModel::load(&config.robot).unwrap();
+    let step = lift::wm::RowStep::new(&config, &model, &lift::envs::VecEnv::default_sim(&config)).unwrap();
+    let pass = if path == WmGpu::BACKWARD { WmPass::Backward } else { WmPass::Forward };
+    lift::sim::codegen::wm_step_wgsl(
+        &lift::sim::codegen::Topology::of(&model),
+        &WmGpu::kernel_spec(&step),
+        pass,
+    )
+}
+
 fn compose_from_disk_for(path: &str, task: &str) -> String {
     let root = shader_root();
     let (include, sizes) = generated_task_include(task);
     compose_with(path, &|p| match p {
+        WmGpu::GENERATED => Some(generated_wm(path)),
         StepPhysics::GENERATED => Some(generated_step()),
         JoystickKernels::GENERATED => Some(include.clone()),
         "sim/model_sizes.wgsl" if path == JoystickKernels::SHADER => Some(sizes.clone()),
@@ -103,7 +119,10 @@ fn all_files() -> Vec<String> {
 /// modules (`common/`) and include-only headers are validated as part of the kernels that
 /// include them. Every other file is a kernel and must validate on its own.
 fn is_module(path: &str) -> bool {
-    path.starts_with("common/") || path.starts_with("envs/joystick/") || path == "sim/model_sizes.wgsl"
+    path.starts_with("common/")
+        || path.starts_with("envs/joystick/")
+        || path == "sim/model_sizes.wgsl"
+        || path == "wm/vjp.wgsl"
 }
 
 fn all_modules() -> Vec<(String, naga::Module)> {
@@ -137,7 +156,7 @@ fn includes(path: &str, out: &mut Vec<String>) {
     for line in text.lines() {
         if let Some(inc) = line.trim().strip_prefix("//!include ") {
             let inc = inc.trim().to_string();
-            if inc == StepPhysics::GENERATED {
+            if inc == StepPhysics::GENERATED || inc == WmGpu::GENERATED {
                 continue;
             }
             if inc == JoystickKernels::GENERATED {

@@ -16,5 +16,7 @@ mod sim_physics;
 mod sim_reference;
 mod support;
 mod wm_data;
+mod wm_op;
 mod wm_physics;
 mod wm_residual;
+mod wm_train;

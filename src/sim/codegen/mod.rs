@@ -11,7 +11,9 @@ mod rows;
 mod solver;
 mod step;
 mod topology;
+mod wm;
 
 pub use kinematics::kinematics_wgsl;
 pub use step::{StepOptions, step_env_wgsl, step_env_wgsl_with};
 pub use topology::{Kind, Topology};
+pub use wm::{WmKernelSpec, WmPass, wm_step_wgsl};

@@ -1,0 +1,106 @@
+//! Open-loop multi-step error of a world model on logged transitions: from each window's first
+//! state the model predicts `H_max` steps with the logged actions, feeding its own mean back
+//! in; the error against the logged states at each requested horizon is reported per feature
+//! group in physical units (RMSE over entries and windows) and as the MSE in the normalized
+//! row space. Only windows without a done or non-finite row over `H_max` steps count.
+
+use burn::tensor::{Device, Tensor, TensorData};
+
+use super::data::{Field, Transitions};
+use super::model::WorldModel;
+use super::{WmCodec, WmError};
+
+/// The feature groups of the evaluation, by world-model layout field.
+pub const GROUPS: [(&str, &str); 7] = [
+    ("gravity", "ACTOR_GRAVITY"),
+    ("angular_velocity", "ACTOR_GYRO"),
+    ("joint_positions", "ACTOR_JOINT_POS"),
+    ("joint_velocities", "ACTOR_JOINT_VEL"),
+    ("base_velocity", "BASE_VEL"),
+    ("height", "HEIGHT"),
+    ("quaternion", "QUAT"),
+];
+
+/// Errors at one horizon.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct HorizonError {
+    pub horizon: usize,
+    /// RMSE per feature group, physical units (rad, rad/s, m/s, m, unit quaternion).
+    pub groups: std::collections::BTreeMap<String, f64>,
+    /// MSE over the whole normalized row.
+    pub mse_normalized: f64,
+}
+
+/// The multi-step errors of `model` on `t` at `horizons` (sorted, ≥ 1), over at most
+/// `max_windows` windows (evenly spaced). `residual = false` evaluates the known physics alone
+/// (physics model). Returns the errors and the windows used.
+pub fn multi_step_errors(
+    model: &WorldModel,
+    codec: &WmCodec,
+    t: &Transitions,
+    horizons: &[usize],
+    max_windows: usize,
+    residual: bool,
+    device: &Device,
+) -> Result<(Vec<HorizonError>, usize), WmError> {
+    let h_max = *horizons.iter().max().ok_or_else(|| WmError::Config("no horizons given".into()))?;
+    let full: Vec<usize> =
+        t.windows(h_max).into_iter().filter(|w| w.mask.iter().all(|&m| m > 0.0)).map(|w| w.start).collect();
+    if full.is_empty() {
+        return Err(WmError::Data(format!(
+            "no window of {h_max} consecutive transitions without a done flag"
+        )));
+    }
+    let stride = full.len().div_ceil(max_windows.max(1));
+    let starts: Vec<usize> = full.into_iter().step_by(stride).collect();
+    let (d, a) = (t.state_dim, t.action_dim);
+    // Offsets of each group's entries.
+    let groups: Vec<(String, usize, usize)> = GROUPS
+        .iter()
+        .filter_map(|(name, key)| codec.layout.field(key).map(|(o, f)| (name.to_string(), o, f.len)))
+        .collect();
+    let mut sq = vec![vec![0.0f64; groups.len()]; horizons.len()];
+    let mut norm = vec![0.0f64; horizons.len()];
+    for chunk in starts.chunks(1000) {
+        let b = chunk.len();
+        let rows = |k: usize, f: Field| t.gather(f, chunk.iter().map(|&s| s + k * t.envs));
+        let mut state: Tensor<2> = Tensor::from_data(TensorData::new(rows(0, Field::State), [b, d]), device);
+        for k in 0..h_max {
+            let action = Tensor::from_data(TensorData::new(rows(k, Field::Action), [b, a]), device);
+            let pred = model.predict(state, action, residual)?.mean.detach();
+            if let Some(hi) = horizons.iter().position(|&h| h == k + 1) {
+                let p: Vec<f32> =
+                    pred.clone().into_data().try_to_vec().map_err(|e| WmError::Numeric(format!("{e:?}")))?;
+                let target = rows(k, Field::NextState);
+                for i in 0..b {
+                    let (pr, tr) = (&p[i * d..(i + 1) * d], &target[i * d..(i + 1) * d]);
+                    let (pw, tw): (Vec<f64>, Vec<f64>) =
+                        (pr.iter().map(|&x| x as f64).collect(), tr.iter().map(|&x| x as f64).collect());
+                    norm[hi] += pw.iter().zip(&tw).map(|(x, y)| (x - y) * (x - y)).sum::<f64>() / d as f64;
+                    for (g, (_, at, len)) in groups.iter().enumerate() {
+                        for j in 0..*len {
+                            let e = codec.raw(&pw, *at, j) - codec.raw(&tw, *at, j);
+                            sq[hi][g] += e * e / *len as f64;
+                        }
+                    }
+                }
+            }
+            state = pred;
+        }
+    }
+    let n = starts.len() as f64;
+    let out = horizons
+        .iter()
+        .enumerate()
+        .map(|(hi, &h)| HorizonError {
+            horizon: h,
+            groups: groups
+                .iter()
+                .enumerate()
+                .map(|(g, (name, _, _))| (name.clone(), (sq[hi][g] / n).sqrt()))
+                .collect(),
+            mse_normalized: norm[hi] / n,
+        })
+        .collect();
+    Ok((out, starts.len()))
+}
