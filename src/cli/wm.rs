@@ -79,7 +79,8 @@ pub struct EvalArgs {
     /// Windows evaluated at most (evenly spaced over the data).
     #[arg(long, default_value_t = 2000)]
     max_windows: usize,
-    /// Write the JSON here too (atomically) besides stdout.
+    /// Write the JSON here too (atomically) besides stdout, and an SVG figure of the errors
+    /// against the horizon beside it (same name, .svg).
     #[arg(long)]
     out: Option<PathBuf>,
 }
@@ -269,7 +270,11 @@ fn train(adapter: &str, args: TrainArgs) -> Result<()> {
     let mut trainer = Trainer::new(model, &device);
     let bar = indicatif::ProgressBar::new(cfg.max_epochs as u64);
     bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} epoch {pos}/{len} {msg}").unwrap());
-    let summary = trainer.fit(&data, |r: &EpochRecord, _m: &WorldModel| {
+    let summary = trainer.fit(&data, |r: &EpochRecord, m: &WorldModel| {
+        // The current model after every epoch (the best members are restored and saved at the end).
+        if r.epoch > 0 {
+            checkpoint::save(&run_dir, &task, m, r.epoch)?;
+        }
         use std::io::Write;
         let line = serde_json::to_string(r).map_err(|e| lift::wm::WmError::Data(e.to_string()))?;
         writeln!(metrics, "{line}")
@@ -354,6 +359,10 @@ fn eval(args: EvalArgs) -> Result<()> {
     });
     if let Some(path) = &args.out {
         write_atomic(path, serde_json::to_string_pretty(&out)?.as_bytes())?;
+        let title = format!("{} ({:?}): open-loop error vs horizon", args.run.display(), model.config.model);
+        let second = physics_only.as_deref().map(|p| ("known physics alone", p));
+        let svg = lift::wm::eval::errors_svg(&title, &errors, second);
+        write_atomic(&path.with_extension("svg"), svg.as_bytes())?;
     }
     println!("{out}");
     Ok(())

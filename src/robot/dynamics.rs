@@ -60,21 +60,23 @@ impl DenseMatrix {
         Some(l)
     }
 
-    /// Solve `L Lᵀ x = b` given the Cholesky factor `self = L`.
+    /// Solve `L Lᵀ x = b` given the Cholesky factor `self = L` (rows of L read contiguously:
+    /// forward substitution by dot products, back substitution by row updates).
     pub fn cholesky_solve(&self, b: &[f64]) -> Vec<f64> {
         let n = self.n;
         let mut y = b.to_vec();
         for i in 0..n {
-            for k in 0..i {
-                y[i] -= self.get(i, k) * y[k];
-            }
-            y[i] /= self.get(i, i);
+            let row = &self.data[i * n..i * n + i + 1];
+            let s: f64 = row[..i].iter().zip(&y[..i]).map(|(l, x)| l * x).sum();
+            y[i] = (y[i] - s) / row[i];
         }
         for i in (0..n).rev() {
-            for k in i + 1..n {
-                y[i] -= self.get(k, i) * y[k];
+            let row = &self.data[i * n..i * n + i + 1];
+            let xi = y[i] / row[i];
+            y[i] = xi;
+            for (yk, l) in y[..i].iter_mut().zip(&row[..i]) {
+                *yk -= l * xi;
             }
-            y[i] /= self.get(i, i);
         }
         y
     }

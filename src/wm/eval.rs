@@ -104,3 +104,76 @@ pub fn multi_step_errors(
         .collect();
     Ok((out, starts.len()))
 }
+
+/// An SVG figure of the errors against the horizon: one panel per feature group and one for
+/// the normalized MSE, each with the model's curve and, when given, a second curve (the known
+/// physics alone). Plain SVG text, no dependency; `lift wm eval` writes it beside its JSON.
+pub fn errors_svg(title: &str, model: &[HorizonError], second: Option<(&str, &[HorizonError])>) -> String {
+    let mut panels: Vec<String> = GROUPS.iter().map(|(g, _)| g.to_string()).collect();
+    panels.push("mse_normalized".into());
+    let (cols, pw, ph) = (4usize, 260.0, 190.0);
+    let rows = panels.len().div_ceil(cols);
+    let (w, h) = (cols as f64 * pw + 20.0, rows as f64 * ph + 60.0);
+    let value = |e: &HorizonError, key: &str| {
+        if key == "mse_normalized" { Some(e.mse_normalized) } else { e.groups.get(key).copied() }
+    };
+    let mut out = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"11\">\n\
+         <rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n\
+         <text x=\"10\" y=\"20\" font-size=\"14\">{title}</text>\n\
+         <text x=\"10\" y=\"38\" fill=\"#1f77b4\">— model</text>\n"
+    );
+    if let Some((name, _)) = second {
+        out.push_str(&format!("<text x=\"90\" y=\"38\" fill=\"#d62728\">— {name}</text>\n"));
+    }
+    let h_max = model.iter().map(|e| e.horizon).max().unwrap_or(1) as f64;
+    for (i, key) in panels.iter().enumerate() {
+        let (x0, y0) = (10.0 + (i % cols) as f64 * pw, 50.0 + (i / cols) as f64 * ph);
+        let (px, py, pw2, ph2) = (x0 + 45.0, y0 + 20.0, pw - 65.0, ph - 55.0);
+        let mut series: Vec<(&str, Vec<(f64, f64)>)> = vec![(
+            "#1f77b4",
+            model.iter().filter_map(|e| value(e, key).map(|v| (e.horizon as f64, v))).collect(),
+        )];
+        if let Some((_, s)) = second {
+            series.push((
+                "#d62728",
+                s.iter().filter_map(|e| value(e, key).map(|v| (e.horizon as f64, v))).collect(),
+            ));
+        }
+        let y_max =
+            series.iter().flat_map(|s| s.1.iter().map(|p| p.1)).filter(|v| v.is_finite()).fold(0.0, f64::max);
+        let y_max = if y_max > 0.0 { y_max * 1.1 } else { 1.0 };
+        out.push_str(&format!(
+            "<text x=\"{}\" y=\"{}\">{key}</text>\n<rect x=\"{px}\" y=\"{py}\" width=\"{pw2}\" height=\"{ph2}\" fill=\"none\" stroke=\"#888\"/>\n\
+             <text x=\"{}\" y=\"{}\" text-anchor=\"end\">{y_max:.3}</text><text x=\"{}\" y=\"{}\" text-anchor=\"end\">0</text>\n\
+             <text x=\"{px}\" y=\"{}\">1</text><text x=\"{}\" y=\"{}\" text-anchor=\"end\">H = {h_max}</text>\n",
+            px,
+            y0 + 12.0,
+            px - 3.0,
+            py + 10.0,
+            px - 3.0,
+            py + ph2,
+            py + ph2 + 14.0,
+            px + pw2,
+            py + ph2 + 14.0
+        ));
+        for (color, pts) in &series {
+            let to = |(x, y): (f64, f64)| {
+                let fx = if h_max > 1.0 { (x - 1.0) / (h_max - 1.0) } else { 0.5 };
+                (px + fx * pw2, py + ph2 - (y / y_max).clamp(0.0, 1.0) * ph2)
+            };
+            let path: Vec<String> =
+                pts.iter().map(|&p| to(p)).map(|(x, y)| format!("{x:.1},{y:.1}")).collect();
+            out.push_str(&format!(
+                "<polyline points=\"{}\" fill=\"none\" stroke=\"{color}\" stroke-width=\"2\"/>\n",
+                path.join(" ")
+            ));
+            for &p in pts {
+                let (x, y) = to(p);
+                out.push_str(&format!("<circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"2.5\" fill=\"{color}\"/>\n"));
+            }
+        }
+    }
+    out.push_str("</svg>\n");
+    out
+}

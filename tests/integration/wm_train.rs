@@ -1,8 +1,8 @@
 //! `lift wm train|eval|predict` end to end on a CI-sized transition log of
 //! `t1-lowdim-sim-finetune` written by `lift pretrain --log-transitions` (issue 11, must-show 3):
 //! training lowers the held-out NLL and the 4-step error of both the physics-informed model
-//! and the ensemble; a mangled log is an error naming the file and the field; non-finite rows
-//! are skipped and counted.
+//! and the ensemble; `eval` writes its JSON and an SVG figure; `--resume` continues a run; a
+//! mangled log is an error naming the file and the field; non-finite rows are skipped and counted.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -138,13 +138,24 @@ fn physics_model_training_lowers_heldout_nll_and_four_step_error_and_eval_predic
     let run_dir = train_and_check("physics", "");
     let log = log_dir();
     // Open-loop errors per group at the requested horizons, with the known physics alone beside.
+    let json = run_dir.join("eval.json");
     let out = run_ok(lift().args(["wm", "eval", "--horizons", "1,4", "--max-windows", "200"]).args([
         "--run".as_ref(),
         run_dir.as_os_str(),
         "--data".as_ref(),
         log.as_os_str(),
+        "--out".as_ref(),
+        json.as_os_str(),
     ]));
     let e = last_json(&out);
+    assert_eq!(
+        serde_json::from_str::<serde_json::Value>(&std::fs::read_to_string(&json).unwrap()).unwrap(),
+        e
+    );
+    let svg = std::fs::read_to_string(run_dir.join("eval.svg")).unwrap();
+    assert!(
+        svg.starts_with("<svg") && svg.contains("joint_velocities") && svg.contains("known physics alone")
+    );
     let h = e["horizons"].as_array().unwrap();
     assert_eq!(h.len(), 2);
     for g in [
@@ -190,6 +201,24 @@ fn physics_model_training_lowers_heldout_nll_and_four_step_error_and_eval_predic
         a.iter().zip(b).any(|(x, y)| (x.as_f64().unwrap() - y.as_f64().unwrap()).abs() > 1e-4),
         "the residual acts"
     );
+    // --resume continues the run from its checkpoint: one more epoch in the same metrics file.
+    let before = metrics(&run_dir).len();
+    let out = run_ok(lift().args(["wm", "train", "--max-epochs", "1"]).args([
+        "--data".as_ref(),
+        log.as_os_str(),
+        "--resume".as_ref(),
+        run_dir.as_os_str(),
+    ]));
+    assert_eq!(last_json(&out)["summary"]["epochs"], 1);
+    assert_eq!(metrics(&run_dir).len(), before + 2, "epoch 0 (the loaded model) and epoch 1");
+    // A fresh run never overwrites an existing one.
+    let (ok, _, err) = run(lift().args(["wm", "train"]).args([
+        "--data".as_ref(),
+        log.as_os_str(),
+        "--out".as_ref(),
+        run_dir.as_os_str(),
+    ]));
+    assert!(!ok && err.contains("--out") && err.contains("config.json"), "{err}");
 }
 
 #[test]
