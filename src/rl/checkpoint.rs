@@ -86,18 +86,7 @@ pub fn save(run_dir: &Path, learner: &Learner, state: &CheckpointState) -> Resul
     let text = serde_json::to_string_pretty(&st).map_err(|e| bad(&tmp, e.to_string()))?;
     std::fs::write(tmp.join("state.json"), text).map_err(io(&tmp))?;
     // Swap in: the old checkpoint goes only after the new one is complete.
-    let old = run_dir.join("checkpoint.old");
-    if old.exists() {
-        std::fs::remove_dir_all(&old).map_err(io(&old))?;
-    }
-    if dst.exists() {
-        std::fs::rename(&dst, &old).map_err(io(&dst))?;
-    }
-    std::fs::rename(&tmp, &dst).map_err(io(&dst))?;
-    if old.exists() {
-        std::fs::remove_dir_all(&old).map_err(io(&old))?;
-    }
-    Ok(())
+    crate::io::swap_dir(&tmp, &dst).map_err(|(p, e)| io(&p)(e))
 }
 
 /// The state record of `run_dir`'s checkpoint (task, sizes, counters, config), checked.

@@ -61,18 +61,7 @@ pub fn save(run_dir: &Path, task: &str, model: &WorldModel, epochs: usize) -> Re
     let path = tmp.join("state.json");
     let text = serde_json::to_string_pretty(&state).map_err(|e| bad(&path, e))?;
     std::fs::write(&path, text).map_err(io(&path))?;
-    let old = run_dir.join("checkpoint.old");
-    if old.exists() {
-        std::fs::remove_dir_all(&old).map_err(io(&old))?;
-    }
-    if dst.exists() {
-        std::fs::rename(&dst, &old).map_err(io(&dst))?;
-    }
-    std::fs::rename(&tmp, &dst).map_err(io(&dst))?;
-    if old.exists() {
-        std::fs::remove_dir_all(&old).map_err(io(&old))?;
-    }
-    Ok(())
+    crate::io::swap_dir(&tmp, &dst).map_err(|(p, e)| io(&p)(e))
 }
 
 /// The state record of `run_dir`'s checkpoint, checked.

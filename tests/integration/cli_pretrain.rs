@@ -3,39 +3,12 @@
 //! metrics.jsonl, a checkpoint that `lift eval` reads back, `--resume`, and clear errors for a
 //! bad override file, a mismatched resume and an unreadable config.json.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::PathBuf;
 
-fn lift() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_lift"));
-    c.env("LIFT_ADAPTER", "cpu");
-    c
-}
+use crate::support::{last_json, lift, metrics, run_ok};
 
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("lift-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn run_ok(c: &mut Command) -> String {
-    let out = c.output().expect("run lift");
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "lift failed: {err}");
-    String::from_utf8(out.stdout).unwrap()
-}
-
-fn last_json(stdout: &str) -> serde_json::Value {
-    serde_json::from_str(stdout.lines().last().expect("a JSON line")).expect("JSON")
-}
-
-fn metrics(dir: &Path) -> Vec<serde_json::Value> {
-    std::fs::read_to_string(dir.join("metrics.jsonl"))
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect()
+    crate::support::scratch("cli", name)
 }
 
 #[test]

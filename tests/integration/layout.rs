@@ -123,6 +123,7 @@ fn is_module(path: &str) -> bool {
         || path.starts_with("envs/joystick/")
         || path == "sim/model_sizes.wgsl"
         || path == "wm/vjp.wgsl"
+        || path == "wm/common.wgsl"
 }
 
 fn all_modules() -> Vec<(String, naga::Module)> {

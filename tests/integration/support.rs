@@ -58,3 +58,49 @@ impl Rng {
         lo + (hi - lo) * self.next_f64()
     }
 }
+
+/// The `lift` binary on the CPU adapter.
+pub fn lift() -> std::process::Command {
+    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_lift"));
+    c.env("LIFT_ADAPTER", "cpu");
+    c
+}
+
+/// A fresh scratch directory `lift-{group}-{pid}-{name}` under the temporary directory.
+pub fn scratch(group: &str, name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("lift-{group}-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Run a command: (success, stdout, stderr).
+pub fn run(c: &mut std::process::Command) -> (bool, String, String) {
+    let out = c.output().expect("run lift");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
+}
+
+/// Run a command that must succeed; its stdout.
+pub fn run_ok(c: &mut std::process::Command) -> String {
+    let (ok, stdout, stderr) = run(c);
+    assert!(ok, "lift failed: {stderr}");
+    stdout
+}
+
+/// The last line of `stdout` as JSON.
+pub fn last_json(stdout: &str) -> serde_json::Value {
+    serde_json::from_str(stdout.lines().last().expect("a JSON line")).expect("JSON")
+}
+
+/// The records of a run directory's metrics.jsonl.
+pub fn metrics(dir: &std::path::Path) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(dir.join("metrics.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}

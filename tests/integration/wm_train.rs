@@ -5,39 +5,12 @@
 //! mangled log is an error naming the file and the field; non-finite rows are skipped and counted.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::sync::OnceLock;
 
-fn lift() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_lift"));
-    c.env("LIFT_ADAPTER", "cpu");
-    c
-}
+use crate::support::{last_json, lift, metrics, run, run_ok};
 
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("lift-wm-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn run(c: &mut Command) -> (bool, String, String) {
-    let out = c.output().expect("run lift");
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
-}
-
-fn run_ok(c: &mut Command) -> String {
-    let (ok, stdout, stderr) = run(c);
-    assert!(ok, "lift failed: {stderr}");
-    stdout
-}
-
-fn last_json(stdout: &str) -> serde_json::Value {
-    serde_json::from_str(stdout.lines().last().expect("a JSON line")).expect("JSON")
+    crate::support::scratch("wm", name)
 }
 
 /// 64 envs × 100 steps of uniformly random actions (no SAC update: `min_fill` above the run),
@@ -90,14 +63,6 @@ fn small_config(dir: &Path, epochs: usize, extra: &str) -> PathBuf {
     )
     .unwrap();
     p
-}
-
-fn metrics(dir: &Path) -> Vec<serde_json::Value> {
-    std::fs::read_to_string(dir.join("metrics.jsonl"))
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect()
 }
 
 fn train_and_check(model: &str, extra: &str) -> PathBuf {

@@ -78,31 +78,7 @@ impl Gen<'_> {
     pub(super) fn integrate_positions(&mut self) {
         let t = self.t;
         self.section("semi-implicit Euler");
-        for b in 0..t.nb() {
-            let (qi, vi) = (t.q_index[b], t.v_index[b]);
-            if t.kind[b] == Kind::Free {
-                for k in 0..3 {
-                    self.line(format!("q{} += sim_dt * v{};", qi + k, vi + k));
-                }
-                self.open("{");
-                self.line(format!(
-                    "let quat_next = quat_integrate_body(vec4<f32>(q{}, q{}, q{}, q{}), vec3<f32>(v{}, v{}, v{}), sim_dt);",
-                    qi + 3,
-                    qi + 4,
-                    qi + 5,
-                    qi + 6,
-                    vi + 3,
-                    vi + 4,
-                    vi + 5
-                ));
-                for (k, c) in ["x", "y", "z", "w"].iter().enumerate() {
-                    self.line(format!("q{} = quat_next.{c};", qi + 3 + k));
-                }
-                self.close();
-            } else {
-                self.line(format!("q{qi} += sim_dt * v{vi};"));
-            }
-        }
+        self.position_update("sim_dt");
         self.section("finiteness check: roll back and stop the env");
         let mut checks: Vec<String> = (0..t.nq).map(|i| format!("finite_below(q{i}, 1e6)")).collect();
         checks.extend((0..t.nv).map(|i| format!("finite_below(v{i}, params.max_speed)")));
@@ -116,6 +92,37 @@ impl Gen<'_> {
         self.line("ok = false;");
         self.line("break;");
         self.close();
+    }
+
+    /// `q ← q ⊕ h v` for every joint, `h` a WGSL expression: the free joint's position by its
+    /// world velocity and its orientation by the body-frame rate (exact exponential map).
+    pub(super) fn position_update(&mut self, h: &str) {
+        let t = self.t;
+        for b in 0..t.nb() {
+            let (qi, vi) = (t.q_index[b], t.v_index[b]);
+            if t.kind[b] == Kind::Free {
+                for k in 0..3 {
+                    self.line(format!("q{} += {h} * v{};", qi + k, vi + k));
+                }
+                self.open("{");
+                self.line(format!(
+                    "let quat_next = quat_integrate_body(vec4<f32>(q{}, q{}, q{}, q{}), vec3<f32>(v{}, v{}, v{}), {h});",
+                    qi + 3,
+                    qi + 4,
+                    qi + 5,
+                    qi + 6,
+                    vi + 3,
+                    vi + 4,
+                    vi + 5
+                ));
+                for (k, c) in ["x", "y", "z", "w"].iter().enumerate() {
+                    self.line(format!("q{} = quat_next.{c};", qi + 3 + k));
+                }
+                self.close();
+            } else {
+                self.line(format!("q{qi} += {h} * v{vi};"));
+            }
+        }
     }
 
     /// Stores of the state and the outputs after the last substep.

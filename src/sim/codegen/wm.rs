@@ -202,29 +202,7 @@ impl Gen<'_> {
         for i in 0..t.nv {
             self.line(format!("v{i} += {h} * qacc{i};"));
         }
-        for b in 0..t.nb() {
-            let (qi, vi) = (t.q_index[b], t.v_index[b]);
-            if t.kind[b] == Kind::Free {
-                for k in 0..3 {
-                    self.line(format!("q{} += {h} * v{};", qi + k, vi + k));
-                }
-                self.line(format!(
-                    "let quat_next = quat_integrate_body(vec4<f32>(q{}, q{}, q{}, q{}), vec3<f32>(v{}, v{}, v{}), {h});",
-                    qi + 3,
-                    qi + 4,
-                    qi + 5,
-                    qi + 6,
-                    vi + 3,
-                    vi + 4,
-                    vi + 5
-                ));
-                for (k, c) in ["x", "y", "z", "w"].iter().enumerate() {
-                    self.line(format!("q{} = quat_next.{c};", qi + 3 + k));
-                }
-            } else {
-                self.line(format!("q{qi} += {h} * v{vi};"));
-            }
-        }
+        self.position_update(&h);
         self.close();
     }
 
