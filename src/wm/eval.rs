@@ -29,6 +29,9 @@ pub struct HorizonError {
     pub groups: std::collections::BTreeMap<String, f64>,
     /// MSE over the whole normalized row.
     pub mse_normalized: f64,
+    /// Windows whose prediction is not finite at this horizon (a diverged rollout): they are
+    /// counted here and left out of the errors above.
+    pub diverged: usize,
 }
 
 /// The multi-step errors of `model` on `t` at `horizons` (sorted, ≥ 1), over at most
@@ -61,6 +64,7 @@ pub fn multi_step_errors(
         .collect();
     let mut sq = vec![vec![0.0f64; groups.len()]; horizons.len()];
     let mut norm = vec![0.0f64; horizons.len()];
+    let mut diverged = vec![0usize; horizons.len()];
     for chunk in starts.chunks(1000) {
         let b = chunk.len();
         let rows = |k: usize, f: Field| t.gather(f, chunk.iter().map(|&s| s + k * t.envs));
@@ -74,6 +78,10 @@ pub fn multi_step_errors(
                 let target = rows(k, Field::NextState);
                 for i in 0..b {
                     let (pr, tr) = (&p[i * d..(i + 1) * d], &target[i * d..(i + 1) * d]);
+                    if pr.iter().any(|x| !x.is_finite()) {
+                        diverged[hi] += 1;
+                        continue;
+                    }
                     let (pw, tw): (Vec<f64>, Vec<f64>) =
                         (pr.iter().map(|&x| x as f64).collect(), tr.iter().map(|&x| x as f64).collect());
                     norm[hi] += pw.iter().zip(&tw).map(|(x, y)| (x - y) * (x - y)).sum::<f64>() / d as f64;
@@ -92,14 +100,18 @@ pub fn multi_step_errors(
     let out = horizons
         .iter()
         .enumerate()
-        .map(|(hi, &h)| HorizonError {
-            horizon: h,
-            groups: groups
-                .iter()
-                .enumerate()
-                .map(|(g, (name, _, _))| (name.clone(), (sq[hi][g] / n).sqrt()))
-                .collect(),
-            mse_normalized: norm[hi] / n,
+        .map(|(hi, &h)| {
+            let n = (n as usize - diverged[hi]).max(1) as f64;
+            HorizonError {
+                horizon: h,
+                groups: groups
+                    .iter()
+                    .enumerate()
+                    .map(|(g, (name, _, _))| (name.clone(), (sq[hi][g] / n).sqrt()))
+                    .collect(),
+                mse_normalized: norm[hi] / n,
+                diverged: diverged[hi],
+            }
         })
         .collect();
     Ok((out, starts.len()))

@@ -225,10 +225,11 @@ pub struct WindowBatch {
     pub masks: Vec<Tensor<2>>,
 }
 
-/// Loss parts of one batch, summed over members.
+/// Loss parts of one batch.
 pub struct BatchLoss {
-    /// NLL + L2 (what is minimized).
+    /// NLL + L2 summed over the members (what is minimized).
     pub total: Tensor<1>,
+    /// NLL, mean over the members (comparable between a model and an ensemble).
     pub nll: Tensor<1>,
     /// Masked MSE per member, averaged over the H steps, and per step (member mean).
     pub mse_members: Vec<Tensor<1>>,
@@ -410,7 +411,7 @@ impl WorldModel {
         let members = self.net.members.len() as f64;
         Ok(BatchLoss {
             total,
-            nll,
+            nll: nll.div_scalar(members),
             mse_members,
             mse_steps: mse_steps.into_iter().map(|x| x.expect("step").div_scalar(members)).collect(),
         })

@@ -234,9 +234,22 @@ impl KnownPhysics {
         grad_q: &[f64],
         grad_v: &[f64],
     ) -> StepGrads {
+        let states = self.substeps_held(held, q, v, action, force);
+        self.step_vjp_on(held, &states, action, grad_q, grad_v)
+    }
+
+    /// `step_vjp` given the substep states `substeps_held` returned (so a caller that needs the
+    /// final state too integrates once).
+    pub fn step_vjp_on(
+        &self,
+        held: &Held,
+        states: &[(Vec<f64>, Vec<f64>)],
+        action: &[f64],
+        grad_q: &[f64],
+        grad_v: &[f64],
+    ) -> StepGrads {
         let m = &self.model;
         let h = self.sim_dt;
-        let states = self.substeps_held(held, q, v, action, force);
         let targets = self.pd.targets(action);
         let (mut gq, mut gv) = (grad_q.to_vec(), grad_v.to_vec());
         let mut g_force = vec![0.0; m.nv];

@@ -136,7 +136,7 @@ impl RowStep {
         let carried = self.codec.advance(&s.carried, action);
         let out = WmState { q: q1, v: v1, carried };
         let (gq1, gv1, gc1) = self.codec.encode_vjp(&out, grad);
-        let g = self.physics.step_vjp(&held, &s.q, &s.v, action, force, &gq1, &gv1);
+        let g = self.physics.step_vjp_on(&held, &states, action, &gq1, &gv1);
         // advance: p' = p + f·dt (mod 1), command and frequency copied, action replaced.
         let gc0 = Carried {
             command: gc1.command,
