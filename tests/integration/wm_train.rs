@@ -314,3 +314,31 @@ fn mangled_logs_are_errors_naming_file_and_field_and_nonfinite_rows_are_counted(
     let m = metrics(&dir.join("run"));
     assert!(m.iter().all(|r| r["holdout_nll"].as_f64().is_some_and(f64::is_finite)));
 }
+
+/// The same training on burn's wgpu backend (the physics step's WGSL kernels on the simulator's
+/// device; lavapipe here): one epoch of a small model lowers the held-out NLL and MSE.
+#[test]
+fn training_on_the_wgpu_backend_lowers_the_heldout_nll() {
+    let log = log_dir();
+    let dir = scratch("wgpu");
+    let cfg = dir.join("tiny.toml");
+    std::fs::write(&cfg, "[wm]\nhidden = [32]\nl2 = [5e-5, 5e-5]\nmax_epochs = 1\nscale_rows = 500\n")
+        .unwrap();
+    let run_dir = dir.join("run");
+    let out = run_ok(lift().args(["wm", "train", "--backend", "wgpu"]).args([
+        "--data".as_ref(),
+        log.as_os_str(),
+        "--out".as_ref(),
+        run_dir.as_os_str(),
+        "--config".as_ref(),
+        cfg.as_os_str(),
+    ]));
+    assert_eq!(last_json(&out)["summary"]["epochs"], 1);
+    let config: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run_dir.join("config.json")).unwrap()).unwrap();
+    assert_eq!(config["backend"], "wgpu");
+    let m = metrics(&run_dir);
+    let nll = |r: &serde_json::Value| r["holdout_nll"].as_f64().unwrap();
+    let mse = |r: &serde_json::Value| r["holdout_mse"][0].as_f64().unwrap();
+    assert!(nll(&m[1]) < nll(&m[0]) && mse(&m[1]) < mse(&m[0]), "{:?}", m);
+}
