@@ -2,7 +2,13 @@
 # Install what lift needs on a fresh Debian machine: Mesa's Vulkan drivers (the lavapipe software
 # adapter) when no Vulkan ICD is present. Safe to run repeatedly.
 set -euo pipefail
-have_icd() { ls /usr/share/vulkan/icd.d/*.json /etc/vulkan/icd.d/*.json >/dev/null 2>&1; }
+# Any ICD file in either directory (an empty /etc/vulkan/icd.d must not hide the other one).
+have_icd() {
+  for f in /usr/share/vulkan/icd.d/*.json /etc/vulkan/icd.d/*.json; do
+    [ -e "$f" ] && return 0
+  done
+  return 1
+}
 if ! have_icd; then
   echo "setup: no Vulkan driver found; installing mesa-vulkan-drivers" >&2
   SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO="sudo"
