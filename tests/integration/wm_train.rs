@@ -65,19 +65,24 @@ fn small_config(dir: &Path, epochs: usize, extra: &str) -> PathBuf {
     p
 }
 
-fn train_and_check(model: &str, extra: &str) -> PathBuf {
-    let log = log_dir();
-    let dir = scratch(&format!("train-{model}"));
-    let cfg = small_config(&dir, 6, extra);
-    let run_dir = dir.join("run");
-    let out = run_ok(lift().args(["wm", "train", "--model", model, "--horizon", "4"]).args([
+/// `lift wm train --data LOG --out RUN --config CFG` with `flags`; its stdout.
+fn wm_train(log: &Path, run_dir: &Path, cfg: &Path, flags: &[&str]) -> String {
+    run_ok(lift().args(["wm", "train"]).args(flags).args([
         "--data".as_ref(),
         log.as_os_str(),
         "--out".as_ref(),
         run_dir.as_os_str(),
         "--config".as_ref(),
         cfg.as_os_str(),
-    ]));
+    ]))
+}
+
+fn train_and_check(model: &str, extra: &str) -> PathBuf {
+    let log = log_dir();
+    let dir = scratch(&format!("train-{model}"));
+    let cfg = small_config(&dir, 6, extra);
+    let run_dir = dir.join("run");
+    let out = wm_train(log, &run_dir, &cfg, &["--model", model, "--horizon", "4"]);
     let summary = last_json(&out);
     let m = metrics(&run_dir);
     assert_eq!(m[0]["epoch"], 0, "the untrained model is evaluated first");
@@ -301,14 +306,7 @@ fn mangled_logs_are_errors_naming_file_and_field_and_nonfinite_rows_are_counted(
     });
     let dir = scratch("nan-run");
     let cfg = small_config(&dir, 1, "");
-    let out = run_ok(lift().args(["wm", "train"]).args([
-        "--data".as_ref(),
-        nan.as_os_str(),
-        "--out".as_ref(),
-        dir.join("run").as_os_str(),
-        "--config".as_ref(),
-        cfg.as_os_str(),
-    ]));
+    let out = wm_train(&nan, &dir.join("run"), &cfg, &[]);
     let s = last_json(&out);
     assert_eq!(s["summary"]["nonfinite_rows"], 7);
     let m = metrics(&dir.join("run"));
@@ -325,14 +323,7 @@ fn training_on_the_wgpu_backend_lowers_the_heldout_nll() {
     std::fs::write(&cfg, "[wm]\nhidden = [32]\nl2 = [5e-5, 5e-5]\nmax_epochs = 1\nscale_rows = 500\n")
         .unwrap();
     let run_dir = dir.join("run");
-    let out = run_ok(lift().args(["wm", "train", "--backend", "wgpu"]).args([
-        "--data".as_ref(),
-        log.as_os_str(),
-        "--out".as_ref(),
-        run_dir.as_os_str(),
-        "--config".as_ref(),
-        cfg.as_os_str(),
-    ]));
+    let out = wm_train(log, &run_dir, &cfg, &["--backend", "wgpu"]);
     assert_eq!(last_json(&out)["summary"]["epochs"], 1);
     let config: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(run_dir.join("config.json")).unwrap()).unwrap();
