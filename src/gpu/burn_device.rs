@@ -126,31 +126,50 @@ pub fn with_tensor_buffer<const D: usize, R>(
     f: impl FnOnce(wgpu::BufferBinding<'_>) -> R,
 ) -> Result<R, GpuError> {
     use burn::backend::Cube;
-    use burn::cubecl::wgpu::{AutoCompiler, WgpuServer};
     let cube = tensor
         .clone()
         .without_autodiff()
         .try_into_primitive::<Cube>()
         .map_err(|_| GpuError::Burn("tensor is not on a cubecl (wgpu) device".into()))?;
-    if cube.dtype != DType::F32 {
-        return Err(GpuError::Burn(format!("tensor dtype is {:?}, f32 needed", cube.dtype)));
+    with_cube_buffers(&[&cube], |b| f(b[0].clone()))
+}
+
+/// `with_tensor_buffer` for burn's wgpu tensor primitives (as a backend extension receives
+/// them): `f` gets each tensor's buffer range, in order, after one flush of burn's queue.
+pub fn with_cube_buffers<R>(
+    tensors: &[&burn::backend::tensor::FloatTensor<burn::backend::Cube>],
+    f: impl FnOnce(&[wgpu::BufferBinding<'_>]) -> R,
+) -> Result<R, GpuError> {
+    use burn::cubecl::wgpu::{AutoCompiler, WgpuServer};
+    let mut resources = Vec::with_capacity(tensors.len());
+    for t in tensors {
+        if t.dtype != DType::F32 {
+            return Err(GpuError::Burn(format!("tensor dtype is {:?}, f32 needed", t.dtype)));
+        }
+        if !t.is_contiguous() {
+            return Err(GpuError::Burn("tensor is not contiguous".into()));
+        }
+        let r = t
+            .client
+            .get_resource::<WgpuServer<AutoCompiler>>(t.handle.clone())
+            .map_err(|e| GpuError::Burn(format!("tensor buffer: {e:?}")))?;
+        resources.push((r, (t.meta.shape().num_elements() * 4) as u64));
     }
-    if !cube.is_contiguous() {
-        return Err(GpuError::Burn("tensor is not contiguous".into()));
+    if let Some(t) = tensors.first() {
+        t.client.flush().map_err(|e| GpuError::Burn(format!("flushing burn's queue: {e:?}")))?;
     }
-    let resource = cube
-        .client
-        .get_resource::<WgpuServer<AutoCompiler>>(cube.handle.clone())
-        .map_err(|e| GpuError::Burn(format!("tensor buffer: {e:?}")))?;
-    cube.client.flush().map_err(|e| GpuError::Burn(format!("flushing burn's queue: {e:?}")))?;
-    let r = resource.resource();
-    let bytes = (cube.meta.shape().num_elements() * 4) as u64;
-    let out = f(wgpu::BufferBinding {
-        buffer: &r.buffer,
-        offset: r.offset,
-        size: std::num::NonZeroU64::new(bytes),
-    });
-    drop(resource);
-    drop(cube);
+    let bindings: Vec<wgpu::BufferBinding<'_>> = resources
+        .iter()
+        .map(|(r, bytes)| {
+            let r = r.resource();
+            wgpu::BufferBinding {
+                buffer: &r.buffer,
+                offset: r.offset,
+                size: std::num::NonZeroU64::new(*bytes),
+            }
+        })
+        .collect();
+    let out = f(&bindings);
+    drop(resources);
     Ok(out)
 }

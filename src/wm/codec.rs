@@ -52,8 +52,9 @@ pub struct WmCodec {
     /// Control period (s) the clock advances by.
     pub ctrl_dt: f64,
     pub(super) at: Offsets,
-    /// d(stored row value) / d(raw value) of every row entry (the scale maps are affine).
+    /// The affine scale map of every row entry: `stored = slope · raw + zero`.
     pub(super) slope: Vec<f64>,
+    pub(super) zero: Vec<f64>,
 }
 
 /// Offsets of the fields the codec reads and writes.
@@ -132,20 +133,23 @@ impl WmCodec {
             layout,
             at,
             slope: Vec::new(),
+            zero: Vec::new(),
         };
-        let mut slope = Vec::with_capacity(codec.dim());
+        let (mut slope, mut zero) = (Vec::with_capacity(codec.dim()), Vec::with_capacity(codec.dim()));
         let mut row = vec![0.0; codec.dim()];
         let mut at = 0;
         for f in &codec.layout.fields {
             for i in 0..f.len {
-                codec.store(&mut row, at, i, 1.0);
-                let one = row[at + i];
                 codec.store(&mut row, at, i, 0.0);
-                slope.push(one - row[at + i]);
+                let z = row[at + i];
+                codec.store(&mut row, at, i, 1.0);
+                slope.push(row[at + i] - z);
+                zero.push(z);
             }
             at += f.len;
         }
         codec.slope = slope;
+        codec.zero = zero;
         Ok(codec)
     }
 

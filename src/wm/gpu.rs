@@ -64,16 +64,6 @@ impl WmGpu {
         let c = &step.codec;
         let p = &step.physics;
         let dim = c.dim();
-        let mut zero = vec![0.0; dim];
-        let mut at = 0;
-        for f in &c.layout.fields {
-            for i in 0..f.len {
-                let mut row = vec![0.0; dim];
-                c.store(&mut row, at, i, 0.0);
-                zero[at + i] = row[at + i];
-            }
-            at += f.len;
-        }
         let a = &c.at;
         let limit: Vec<f64> = (0..c.nu())
             .map(|k| p.pd.torque_limit[k].min(p.pd.motor_range.as_ref().map_or(f64::INFINITY, |m| m[k])))
@@ -82,7 +72,7 @@ impl WmGpu {
         WmKernelSpec {
             dim,
             slope: c.slope.clone(),
-            zero,
+            zero: c.zero.clone(),
             gravity: a.gravity,
             gyro: a.gyro,
             joint_pos: a.joint_pos,

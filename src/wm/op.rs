@@ -185,33 +185,9 @@ impl WmKernels for Flex {
     }
 }
 
-/// Run `f` with the wgpu buffer ranges of cubecl tensors (contiguous f32), after flushing
-/// burn's queued work so that the kernel runs after it on the shared queue.
+/// `gpu::with_cube_buffers` inside a backend operation, where an error can only be a panic.
 fn with_cube_buffers<R>(tensors: &[&CubeTensor], f: impl FnOnce(&[wgpu::BufferBinding<'_>]) -> R) -> R {
-    use burn::cubecl::wgpu::{AutoCompiler, WgpuServer};
-    let mut resources = Vec::with_capacity(tensors.len());
-    for t in tensors {
-        assert_eq!(t.dtype, DType::F32, "world-model step: tensors must be f32");
-        assert!(t.is_contiguous(), "world-model step: tensors must be contiguous");
-        let r = t
-            .client
-            .get_resource::<WgpuServer<AutoCompiler>>(t.handle.clone())
-            .unwrap_or_else(|e| panic!("world-model step: tensor buffer: {e:?}"));
-        resources.push((r, (t.meta.shape().num_elements() * 4) as u64));
-    }
-    tensors[0].client.flush().unwrap_or_else(|e| panic!("world-model step: flushing burn's queue: {e:?}"));
-    let bindings: Vec<wgpu::BufferBinding<'_>> = resources
-        .iter()
-        .map(|(r, bytes)| {
-            let r = r.resource();
-            wgpu::BufferBinding {
-                buffer: &r.buffer,
-                offset: r.offset,
-                size: std::num::NonZeroU64::new(*bytes),
-            }
-        })
-        .collect();
-    f(&bindings)
+    crate::gpu::with_cube_buffers(tensors, f).unwrap_or_else(|e| panic!("world-model step: {e}"))
 }
 
 fn cube_dims(t: &CubeTensor) -> (usize, usize) {
