@@ -325,22 +325,13 @@ fn eval(args: EvalArgs) -> Result<()> {
     for d in &args.data {
         logs.push(open_log(d, &task, step.state_dim(), step.action_dim()).context("--data")?);
     }
-    let data = WmData::new(logs, usize::MAX).context("--data")?;
-    // All chunks together (eval data are expected to fit in memory).
-    let mut all = data.chunk(0)?.into_owned();
-    for i in 1..data.chunks.len() {
-        let c = data.chunk(i)?;
-        all.state.extend_from_slice(&c.state);
-        all.action.extend_from_slice(&c.action);
-        all.next_state.extend_from_slice(&c.next_state);
-        all.done.extend_from_slice(&c.done);
-        all.finite.extend_from_slice(&c.finite);
-    }
+    // Each log whole (eval data are expected to fit in memory); windows stay inside a log.
+    let sets = logs.iter().map(|l| l.read_all()).collect::<Result<Vec<_>, _>>().context("--data")?;
     let (errors, windows) =
-        multi_step_errors(&model, &step.codec, &all, &horizons, args.max_windows, true, &device)
+        multi_step_errors(&model, &step.codec, &sets, &horizons, args.max_windows, true, &device)
             .context("--data")?;
     let physics_only = if model.config.model == ModelKind::Physics {
-        Some(multi_step_errors(&model, &step.codec, &all, &horizons, args.max_windows, false, &device)?.0)
+        Some(multi_step_errors(&model, &step.codec, &sets, &horizons, args.max_windows, false, &device)?.0)
     } else {
         None
     };
@@ -348,10 +339,18 @@ fn eval(args: EvalArgs) -> Result<()> {
     let trainer = Trainer::new(model.clone(), &device);
     let mut cfg = model.config.clone();
     cfg.holdout_fraction = 0.0;
-    let (mut w, _) = split_windows(&all, cfg.horizon, &cfg, 0);
-    w.truncate(args.max_windows.max(cfg.batch));
-    let single = WmData::from_transitions(all);
-    let ho = trainer.holdout(&single, &[w])?;
+    let mut budget = args.max_windows.max(cfg.batch);
+    let windows_of: Vec<_> = sets
+        .iter()
+        .enumerate()
+        .map(|(i, t)| {
+            let (mut w, _) = split_windows(t, cfg.horizon, &cfg, i);
+            w.truncate(budget);
+            budget -= w.len();
+            w
+        })
+        .collect();
+    let ho = trainer.holdout(&WmData::from_transitions(sets), &windows_of)?;
     let out = serde_json::json!({
         "run": args.run, "task": task, "model": model.config.model, "windows": windows,
         "horizons": errors, "physics_only": physics_only,

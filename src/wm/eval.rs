@@ -34,29 +34,38 @@ pub struct HorizonError {
     pub diverged: usize,
 }
 
-/// The multi-step errors of `model` on `t` at `horizons` (sorted, ≥ 1), over at most
-/// `max_windows` windows (evenly spaced). `residual = false` evaluates the known physics alone
-/// (physics model). Returns the errors and the windows used.
+/// The multi-step errors of `model` on `sets` (each one log's consecutive transitions, so no
+/// window runs from one log into the next) at `horizons` (sorted, ≥ 1), over at most
+/// `max_windows` windows (evenly spaced over all sets). `residual = false` evaluates the known
+/// physics alone (physics model). Returns the errors and the windows used.
 pub fn multi_step_errors(
     model: &WorldModel,
     codec: &WmCodec,
-    t: &Transitions,
+    sets: &[Transitions],
     horizons: &[usize],
     max_windows: usize,
     residual: bool,
     device: &Device,
 ) -> Result<(Vec<HorizonError>, usize), WmError> {
     let h_max = *horizons.iter().max().ok_or_else(|| WmError::Config("no horizons given".into()))?;
-    let full: Vec<usize> =
-        t.windows(h_max).into_iter().filter(|w| w.mask.iter().all(|&m| m > 0.0)).map(|w| w.start).collect();
-    if full.is_empty() {
+    let full: Vec<Vec<usize>> = sets
+        .iter()
+        .map(|t| {
+            t.windows(h_max)
+                .into_iter()
+                .filter(|w| w.mask.iter().all(|&m| m > 0.0))
+                .map(|w| w.start)
+                .collect()
+        })
+        .collect();
+    let total: usize = full.iter().map(Vec::len).sum();
+    if total == 0 {
         return Err(WmError::Data(format!(
             "no window of {h_max} consecutive transitions without a done flag"
         )));
     }
-    let stride = full.len().div_ceil(max_windows.max(1));
-    let starts: Vec<usize> = full.into_iter().step_by(stride).collect();
-    let (d, a) = (t.state_dim, t.action_dim);
+    let stride = total.div_ceil(max_windows.max(1));
+    let mut used = 0;
     // Offsets of each group's entries.
     let groups: Vec<(String, usize, usize)> = GROUPS
         .iter()
@@ -65,38 +74,48 @@ pub fn multi_step_errors(
     let mut sq = vec![vec![0.0f64; groups.len()]; horizons.len()];
     let mut norm = vec![0.0f64; horizons.len()];
     let mut diverged = vec![0usize; horizons.len()];
-    for chunk in starts.chunks(1000) {
-        let b = chunk.len();
-        let rows = |k: usize, f: Field| t.gather(f, chunk.iter().map(|&s| s + k * t.envs));
-        let mut state: Tensor<2> = Tensor::from_data(TensorData::new(rows(0, Field::State), [b, d]), device);
-        for k in 0..h_max {
-            let action = Tensor::from_data(TensorData::new(rows(k, Field::Action), [b, a]), device);
-            let pred = model.predict(state, action, residual)?.mean.detach();
-            if let Some(hi) = horizons.iter().position(|&h| h == k + 1) {
-                let p: Vec<f32> =
-                    pred.clone().into_data().try_to_vec().map_err(|e| WmError::Numeric(format!("{e:?}")))?;
-                let target = rows(k, Field::NextState);
-                for i in 0..b {
-                    let (pr, tr) = (&p[i * d..(i + 1) * d], &target[i * d..(i + 1) * d]);
-                    if pr.iter().any(|x| !x.is_finite()) {
-                        diverged[hi] += 1;
-                        continue;
-                    }
-                    let (pw, tw): (Vec<f64>, Vec<f64>) =
-                        (pr.iter().map(|&x| x as f64).collect(), tr.iter().map(|&x| x as f64).collect());
-                    norm[hi] += pw.iter().zip(&tw).map(|(x, y)| (x - y) * (x - y)).sum::<f64>() / d as f64;
-                    for (g, (_, at, len)) in groups.iter().enumerate() {
-                        for j in 0..*len {
-                            let e = codec.raw(&pw, *at, j) - codec.raw(&tw, *at, j);
-                            sq[hi][g] += e * e / *len as f64;
+    for (t, full) in sets.iter().zip(full) {
+        let (d, a) = (t.state_dim, t.action_dim);
+        let starts: Vec<usize> = full.into_iter().step_by(stride).collect();
+        used += starts.len();
+        for chunk in starts.chunks(1000) {
+            let b = chunk.len();
+            let rows = |k: usize, f: Field| t.gather(f, chunk.iter().map(|&s| s + k * t.envs));
+            let mut state: Tensor<2> =
+                Tensor::from_data(TensorData::new(rows(0, Field::State), [b, d]), device);
+            for k in 0..h_max {
+                let action = Tensor::from_data(TensorData::new(rows(k, Field::Action), [b, a]), device);
+                let pred = model.predict(state, action, residual)?.mean.detach();
+                if let Some(hi) = horizons.iter().position(|&h| h == k + 1) {
+                    let p: Vec<f32> = pred
+                        .clone()
+                        .into_data()
+                        .try_to_vec()
+                        .map_err(|e| WmError::Numeric(format!("{e:?}")))?;
+                    let target = rows(k, Field::NextState);
+                    for i in 0..b {
+                        let (pr, tr) = (&p[i * d..(i + 1) * d], &target[i * d..(i + 1) * d]);
+                        if pr.iter().any(|x| !x.is_finite()) {
+                            diverged[hi] += 1;
+                            continue;
+                        }
+                        let (pw, tw): (Vec<f64>, Vec<f64>) =
+                            (pr.iter().map(|&x| x as f64).collect(), tr.iter().map(|&x| x as f64).collect());
+                        norm[hi] +=
+                            pw.iter().zip(&tw).map(|(x, y)| (x - y) * (x - y)).sum::<f64>() / d as f64;
+                        for (g, (_, at, len)) in groups.iter().enumerate() {
+                            for j in 0..*len {
+                                let e = codec.raw(&pw, *at, j) - codec.raw(&tw, *at, j);
+                                sq[hi][g] += e * e / *len as f64;
+                            }
                         }
                     }
                 }
+                state = pred;
             }
-            state = pred;
         }
     }
-    let n = starts.len() as f64;
+    let n = used as f64;
     let out = horizons
         .iter()
         .enumerate()
@@ -114,7 +133,7 @@ pub fn multi_step_errors(
             }
         })
         .collect();
-    Ok((out, starts.len()))
+    Ok((out, used))
 }
 
 /// An SVG figure of the errors against the horizon: one panel per feature group and one for

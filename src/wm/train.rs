@@ -63,9 +63,9 @@ impl WmData {
         Ok(data)
     }
 
-    /// Data already in memory (one chunk).
-    pub fn from_transitions(t: Transitions) -> Self {
-        Self { logs: Vec::new(), chunks: vec![(0, 0)], cache: Some(vec![t]) }
+    /// Data already in memory, one set of consecutive transitions per chunk.
+    pub fn from_transitions(sets: Vec<Transitions>) -> Self {
+        Self { logs: Vec::new(), chunks: (0..sets.len()).map(|i| (i, 0)).collect(), cache: Some(sets) }
     }
 
     fn read(&self, i: usize) -> Result<Transitions, WmError> {

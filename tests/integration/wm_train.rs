@@ -126,6 +126,26 @@ fn physics_model_training_lowers_heldout_nll_and_four_step_error_and_eval_predic
     assert!(
         svg.starts_with("<svg") && svg.contains("joint_velocities") && svg.contains("known physics alone")
     );
+    // The same log twice: every window stays inside one log, so the errors are the same.
+    let mut twice = log.as_os_str().to_owned();
+    twice.push(",");
+    twice.push(log.as_os_str());
+    let eval_all = |data: &std::ffi::OsStr| {
+        last_json(&run_ok(
+            lift().args(["wm", "eval", "--horizons", "1,4", "--max-windows", "100000"]).args([
+                "--run".as_ref(),
+                run_dir.as_os_str(),
+                "--data".as_ref(),
+                data,
+            ]),
+        ))
+    };
+    let (one, two) = (eval_all(log.as_os_str()), eval_all(&twice));
+    assert_eq!(two["windows"].as_u64().unwrap(), 2 * one["windows"].as_u64().unwrap());
+    for (a, b) in one["horizons"].as_array().unwrap().iter().zip(two["horizons"].as_array().unwrap()) {
+        let (a, b) = (a["mse_normalized"].as_f64().unwrap(), b["mse_normalized"].as_f64().unwrap());
+        assert!((a - b).abs() <= 1e-9 * a.abs().max(1.0), "{a} vs {b}");
+    }
     let h = e["horizons"].as_array().unwrap();
     assert_eq!(h.len(), 2);
     for g in [
