@@ -1,10 +1,11 @@
 //! lift: a GPU-compute engine for humanoid reinforcement learning (the LIFT pipeline) on wgpu.
 //!
-//! Layers, each using only those below it (DESIGN.md): `wm`, `rl` → `envs`, `nn` → `sim` → `robot`,
-//! with `gpu` under `envs` and `sim`.
+//! Layers, each using only those below it (DESIGN.md): `ft` → `wm`, `rl` → `envs`, `nn` → `sim` →
+//! `robot`, with `gpu` under `envs` and `sim`.
 
 pub mod bench;
 pub mod envs;
+pub mod ft;
 pub mod gpu;
 pub mod io;
 pub mod nn;

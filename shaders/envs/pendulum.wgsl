@@ -1,5 +1,6 @@
-// Batched pendulum swing-up with Gymnasium Pendulum-v1's dynamics and reward (g = 10, m = 1,
-// l = 1, ctrl_dt = 0.05, |θ̇| ≤ 8, |u| ≤ 2, 200-step episodes, truncation only). A learning check
+// Batched pendulum swing-up with Gymnasium Pendulum-v1's dynamics and reward (defaults g = 10,
+// m = 1, l = 1, ctrl_dt = 0.05, |θ̇| ≤ 8, |u| ≤ 2, 200-step episodes, truncation only), plus a
+// viscous joint friction (0 by default) and a reward-only mode for imagined transitions. A learning check
 // for the RL stack, laid out like the humanoid tasks. One invocation per env.
 // Bindings (group 0):
 //   0 pp      uniform PendulumParams
@@ -21,8 +22,8 @@ struct PendulumParams {
     length: f32,
     max_speed: f32,
     max_torque: f32,
-    _pad0: f32,
-    _pad1: f32,
+    mode: u32,
+    damping: f32,
 }
 
 @group(0) @binding(0) var<uniform> pp: PendulumParams;
@@ -69,9 +70,17 @@ fn step(@builtin(global_invocation_id) gid: vec3<u32>) {
         let a = actions[e];
         let u = clamp(select(0.0, a, a == a), -1.0, 1.0) * pp.max_torque;
         let cost = angle_normalize(th) * angle_normalize(th) + 0.1 * thd * thd + 0.001 * u * u;
+        if (pp.mode == 1u) {
+            // Reward only: the cost of this state and action, nothing stepped.
+            rdone[e * 3u] = -cost;
+            rdone[e * 3u + 1u] = 0.0;
+            rdone[e * 3u + 2u] = 0.0;
+            return;
+        }
         let g = pp.gravity;
         let l = pp.length;
-        thd = clamp(thd + (3.0 * g / (2.0 * l) * sin(th) + 3.0 / (pp.mass * l * l) * u) * pp.ctrl_dt, -pp.max_speed, pp.max_speed);
+        let acc = 3.0 * g / (2.0 * l) * sin(th) + 3.0 / (pp.mass * l * l) * (u - pp.damping * thd);
+        thd = clamp(thd + acc * pp.ctrl_dt, -pp.max_speed, pp.max_speed);
         th = th + thd * pp.ctrl_dt;
         let step = bitcast<u32>(state[slot(2u, e)]) + 1u;
         done = step >= pp.episode_length;

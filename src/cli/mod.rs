@@ -3,6 +3,7 @@
 
 mod bench;
 mod env;
+mod finetune;
 mod info;
 mod model;
 mod pretrain;
@@ -52,6 +53,9 @@ pub enum Command {
     /// The world model: train it on transition logs, evaluate its multi-step error, predict.
     #[command(subcommand)]
     Wm(wm::WmCommand),
+    /// Finetune a pretrained policy in a target with its world model (Algorithm 1) or a
+    /// baseline (progress on stderr, metrics.jsonl and a checkpoint per epoch in --out).
+    Finetune(finetune::FinetuneArgs),
 }
 
 /// Write `body` to `path` atomically (temporary file + rename): an interrupted run never
@@ -77,5 +81,6 @@ pub fn run() -> Result<()> {
         Command::Model(cmd) => model::run(cmd),
         Command::Sim(cmd) => sim::run(&cli.adapter, cmd),
         Command::Wm(cmd) => wm::run(&cli.adapter, cmd),
+        Command::Finetune(args) => finetune::run(&cli.adapter, args),
     }
 }

@@ -8,14 +8,16 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
 
 use lift::envs::TaskConfig;
+use lift::envs::pendulum::PendulumPhysics;
 use lift::gpu::TrainBackend;
 use lift::rl::{Overrides, RunConfig, task_settings};
 use lift::sim::SimConfig;
 use lift::wm::data::{LogInfo, log_task, open_log};
 use lift::wm::eval::multi_step_errors;
 use lift::wm::model::{ModelKind, WmConfig, WmDims, WorldModel};
+use lift::wm::pendulum::PendulumKnown;
 use lift::wm::train::{EpochRecord, Trainer, WmData, split_windows};
-use lift::wm::{RowStep, StepSpec, checkpoint};
+use lift::wm::{KnownModel, RowStep, StepSpec, checkpoint};
 
 use super::{context, write_atomic};
 
@@ -129,15 +131,62 @@ fn logged_settings(dir: &Path, task: &str) -> Result<(TaskConfig, SimConfig)> {
     }
 }
 
+/// The known physics of a task's world model: a robot's row step, or the pendulum's.
+#[derive(Clone)]
+pub enum Plant {
+    Robot(Arc<RowStep>),
+    Pendulum(PendulumKnown),
+}
+
+impl Plant {
+    /// The plant of `task` as logged in `dir` (a robot task's logged settings).
+    pub fn of_task(dir: &Path, task: &str, flag: &str) -> Result<Self> {
+        if task == "pendulum" {
+            let known = lift::ft::pendulum::known_physics(&PendulumPhysics::default())?;
+            return Ok(Self::Pendulum(known));
+        }
+        let (config, sim) = logged_settings(dir, task).context(flag.to_string())?;
+        let model = lift::robot::RobotModel::load(&config.robot)
+            .with_context(|| format!("robot {}", config.robot))?;
+        let step = RowStep::new(&config, &model, &sim).with_context(|| format!("{flag}: task `{task}`"))?;
+        Ok(Self::Robot(Arc::new(step)))
+    }
+
+    pub fn dims(&self) -> WmDims {
+        match self {
+            Self::Robot(s) => WmDims { state: s.state_dim(), action: s.action_dim(), force: s.force_dim() },
+            Self::Pendulum(_) => WmDims { state: PendulumKnown::STATE, action: 1, force: 1 },
+        }
+    }
+
+    /// The robot's row step (its codec: the feature groups of `lift wm eval`, the rows of
+    /// `lift wm predict`); `what` names the command for the error.
+    fn robot(&self, what: &str) -> Result<&Arc<RowStep>> {
+        match self {
+            Self::Robot(s) => Ok(s),
+            Self::Pendulum(_) => {
+                bail!(
+                    "{what}: the pendulum's world model is trained and used by `lift finetune`; {what} reads humanoid logs"
+                )
+            }
+        }
+    }
+
+    /// The known physics on the CPU (flex) backend.
+    pub fn cpu(&self) -> KnownModel {
+        match self {
+            Self::Robot(s) => StepSpec::cpu(s.clone()).into(),
+            Self::Pendulum(p) => (*p).into(),
+        }
+    }
+}
+
 /// The logs of `dirs`, all of one task, validated for its world model.
-fn open_logs(dirs: &[PathBuf], flag: &str) -> Result<(String, Arc<RowStep>, Vec<LogInfo>)> {
+fn open_logs(dirs: &[PathBuf], flag: &str) -> Result<(String, Plant, Vec<LogInfo>)> {
     let first = dirs.first().with_context(|| format!("{flag}: no directory given"))?;
     let task = log_task(first).with_context(|| flag.to_string())?;
-    let (config, sim) = logged_settings(first, &task).context(flag.to_string())?;
-    let model =
-        lift::robot::RobotModel::load(&config.robot).with_context(|| format!("robot {}", config.robot))?;
-    let step =
-        Arc::new(RowStep::new(&config, &model, &sim).with_context(|| format!("{flag}: task `{task}`"))?);
+    let step = Plant::of_task(first, &task, flag)?;
+    let dims = step.dims();
     let mut logs = Vec::new();
     for d in dirs {
         let t = log_task(d).with_context(|| flag.to_string())?;
@@ -148,7 +197,7 @@ fn open_logs(dirs: &[PathBuf], flag: &str) -> Result<(String, Arc<RowStep>, Vec<
                 first.display()
             );
         }
-        logs.push(open_log(d, &task, step.state_dim(), step.action_dim()).with_context(|| flag.to_string())?);
+        logs.push(open_log(d, &task, dims.state, dims.action).with_context(|| flag.to_string())?);
     }
     Ok((task, step, logs))
 }
@@ -157,15 +206,18 @@ fn open_logs(dirs: &[PathBuf], flag: &str) -> Result<(String, Arc<RowStep>, Vec<
 fn resolve_backend(
     flag: &str,
     ctx: &lift::gpu::GpuContext,
-    step: &Arc<RowStep>,
-) -> Result<(TrainBackend, burn::tensor::Device, StepSpec, String)> {
+    step: &Plant,
+) -> Result<(TrainBackend, burn::tensor::Device, KnownModel, String)> {
     let backend = TrainBackend::resolve(flag.parse().with_context(|| format!("--backend {flag}"))?, ctx);
     match backend {
         TrainBackend::Flex => {
-            Ok((backend, burn::tensor::Device::flex(), StepSpec::cpu(step.clone()), ctx.summary.name.clone()))
+            Ok((backend, burn::tensor::Device::flex(), step.cpu(), ctx.summary.name.clone()))
         }
         TrainBackend::Wgpu => {
-            let spec = StepSpec::with_gpu(step.clone(), ctx).context("--backend wgpu")?;
+            let spec = match step {
+                Plant::Robot(s) => StepSpec::with_gpu(s.clone(), ctx).context("--backend wgpu")?.into(),
+                Plant::Pendulum(p) => (*p).into(),
+            };
             Ok((backend, ctx.burn_device()?, spec, ctx.summary.name.clone()))
         }
         TrainBackend::Ndarray => {
@@ -189,7 +241,7 @@ fn train(adapter: &str, args: TrainArgs) -> Result<()> {
     let (task, step, logs) = open_logs(&args.data, "--data")?;
     let ctx = context(adapter)?;
     let (backend, device, spec, adapter_name) = resolve_backend(&args.backend, &ctx, &step)?;
-    let dims = WmDims { state: step.state_dim(), action: step.action_dim(), force: step.force_dim() };
+    let dims = step.dims();
     let (run_dir, mut cfg, resumed) = match &args.resume {
         Some(dir) => {
             if args.config.is_some() || args.model.is_some() {
@@ -298,7 +350,7 @@ fn train(adapter: &str, args: TrainArgs) -> Result<()> {
     Ok(())
 }
 
-fn load_run(run: &Path) -> Result<(WorldModel, String, Arc<RowStep>, burn::tensor::Device)> {
+fn load_run(run: &Path) -> Result<(WorldModel, String, Plant, burn::tensor::Device)> {
     let at = || format!("--run {}", run.display());
     let st = checkpoint::read_state(run).with_context(at)?;
     let cfg_path = run.join("config.json");
@@ -308,7 +360,7 @@ fn load_run(run: &Path) -> Result<(WorldModel, String, Arc<RowStep>, burn::tenso
         .with_context(|| format!("{}: not a world-model run config", cfg_path.display()))?;
     let (_, step, _) = open_logs(&rc.data[..1], &format!("{} (field `data`)", cfg_path.display()))?;
     let device = burn::tensor::Device::flex();
-    let physics = (st.config.model == ModelKind::Physics).then(|| StepSpec::cpu(step.clone()));
+    let physics = (st.config.model == ModelKind::Physics).then(|| step.cpu());
     let (model, _) = checkpoint::load(run, physics, &device).with_context(at)?;
     Ok((model, st.task, step, device))
 }
@@ -317,7 +369,8 @@ fn eval(args: EvalArgs) -> Result<()> {
     if args.horizons.is_empty() || args.horizons.contains(&0) {
         bail!("--horizons: give one or more horizons of at least 1");
     }
-    let (model, task, step, device) = load_run(&args.run)?;
+    let (model, task, plant, device) = load_run(&args.run)?;
+    let step = plant.robot("lift wm eval")?;
     let mut horizons = args.horizons.clone();
     horizons.sort();
     horizons.dedup();
@@ -374,7 +427,8 @@ struct PredictIn {
 }
 
 fn predict(args: PredictArgs) -> Result<()> {
-    let (model, _, step, device) = load_run(&args.run)?;
+    let (model, _, plant, device) = load_run(&args.run)?;
+    let step = plant.robot("lift wm predict")?;
     if args.physics_only && model.config.model != ModelKind::Physics {
         bail!("--physics-only: the run's model is an ensemble; it has no known physics");
     }

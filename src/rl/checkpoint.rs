@@ -201,6 +201,7 @@ mod tests {
 
     #[test]
     fn a_resumed_learner_continues_exactly_where_the_saved_one_was() {
+        let _rng = crate::rl::TEST_RNG.lock().unwrap_or_else(|e| e.into_inner());
         let dev = Device::flex();
         let dims = (3, 4, 1);
         let mut a = Learner::new(config().sac, dims, &dev, true);

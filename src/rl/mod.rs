@@ -29,3 +29,8 @@ pub use run::{Metrics, RunConfig, RunDir, RunError, RunRequest, task_settings};
 pub use sac::{Losses, Sac, SacConfig};
 pub use train::{CheckpointPlan, EvalPlan, EvalReport, Progress, evaluate, log_fields, train};
 pub use translog::TransitionLog;
+
+/// Unit tests that draw from burn's random generator (one per device, shared by the test
+/// threads) hold this lock, so a test that seeds it and compares two draws is not disturbed.
+#[cfg(test)]
+pub(crate) static TEST_RNG: std::sync::Mutex<()> = std::sync::Mutex::new(());

@@ -1,8 +1,10 @@
 //! Override files (TOML): partial overrides of a run's settings on top of its preset. The file
 //! may hold a `[train]` table (fields of `TrainConfig`, with `[train.sac]` for `SacConfig`), a
 //! `[task]` table (fields of `envs::TaskConfig`, nested tables for its nested fields), a
-//! `[sim]` table (fields of `sim::SimConfig`), a `[wm]` table (fields of `wm::WmConfig`) and a top-level `envs`. Only the keys given change; an unknown key or a value of the wrong type is
-//! an error naming the file and the key.
+//! `[sim]` table (fields of `sim::SimConfig`), a `[wm]` table (fields of `wm::WmConfig`), a
+//! `[finetune]` table (fields of `ft::FinetuneConfig`) and a top-level `envs`. Only the keys
+//! given change; an unknown key or a value of the wrong type is an error naming the file and the
+//! key.
 
 use std::path::{Path, PathBuf};
 
@@ -18,6 +20,8 @@ pub struct Overrides {
     pub sim: Option<toml::Table>,
     /// `[wm]`: fields of `wm::WmConfig` (`lift wm train`).
     pub wm: Option<toml::Table>,
+    /// `[finetune]`: fields of `ft::FinetuneConfig` (`lift finetune`).
+    pub finetune: Option<toml::Table>,
     pub envs: Option<usize>,
 }
 
@@ -45,6 +49,7 @@ impl Overrides {
             }
         };
         let (train, task, sim, wm) = (take("train")?, take("task")?, take("sim")?, take("wm")?);
+        let finetune = take("finetune")?;
         let envs = match table.remove("envs") {
             None => None,
             Some(toml::Value::Integer(n)) if n > 0 => Some(n as usize),
@@ -53,10 +58,10 @@ impl Overrides {
         if let Some(k) = table.keys().next() {
             return Err(err(
                 path,
-                format!("unknown key `{k}` (expected [train], [task], [sim], [wm] or envs)"),
+                format!("unknown key `{k}` (expected [train], [task], [sim], [wm], [finetune] or envs)"),
             ));
         }
-        Ok(Self { path: path.to_path_buf(), train, task, sim, wm, envs })
+        Ok(Self { path: path.to_path_buf(), train, task, sim, wm, finetune, envs })
     }
 
     /// `base` with the `[section]` keys of the file applied.
@@ -84,6 +89,7 @@ impl Overrides {
             "task" => Ok(&self.task),
             "sim" => Ok(&self.sim),
             "wm" => Ok(&self.wm),
+            "finetune" => Ok(&self.finetune),
             _ => Err(err(&self.path, format!("no section `{section}`"))),
         }
     }

@@ -50,6 +50,26 @@ impl Batch {
         ]
     }
 
+    /// The rows at `idx`, in that order.
+    pub fn select(&self, idx: Tensor<1, Int>) -> Self {
+        self.clone().map(|_, f| f.select(0, idx.clone()))
+    }
+
+    /// The rows of `parts`, one after another.
+    pub fn cat(parts: Vec<Batch>) -> Self {
+        let mut it = parts.into_iter();
+        let first = it.next().expect("Batch::cat of no batches");
+        it.fold(first, |acc, b| {
+            let mut other = b.fields().map(|t| t.clone()).into_iter();
+            acc.map(|_, f| Tensor::cat(vec![f, other.next().expect("one tensor per field")], 0))
+        })
+    }
+
+    /// Rows `start .. start + rows`.
+    pub fn narrow(&self, start: usize, rows: usize) -> Self {
+        self.clone().map(|_, f| f.narrow(0, start, rows))
+    }
+
     /// Each field through `f` (given the field's name, for messages).
     fn map(self, mut f: impl FnMut(&str, Tensor<2>) -> Tensor<2>) -> Self {
         Self {
@@ -109,6 +129,25 @@ impl Replay {
         });
         self.pos = (self.pos + n) % self.capacity;
         self.len = (self.len + n).min(self.capacity);
+    }
+
+    /// The same transitions in a ring of `capacity`: the newest `min(len, capacity)` rows, in
+    /// the order they were inserted (a growing or shrinking buffer keeps its latest data).
+    pub fn resized(&self, capacity: usize) -> Self {
+        assert!(capacity > 0, "replay capacity must be >= 1");
+        let dev = self.data.obs.device();
+        let dims = (self.data.obs.dims()[1], self.data.privileged.dims()[1], self.data.action.dims()[1]);
+        let mut out = Self::new(capacity, dims, &dev);
+        let keep = self.len.min(capacity);
+        if keep > 0 {
+            // Oldest first: slot (pos − len + k) mod capacity for k = 0..len.
+            let first = (self.pos + self.capacity - self.len) % self.capacity;
+            let idx: Vec<i64> =
+                (self.len - keep..self.len).map(|k| ((first + k) % self.capacity) as i64).collect();
+            let n = idx.len();
+            out.insert(self.gather(Tensor::from_data(burn::tensor::TensorData::new(idx, [n]), &dev)));
+        }
+        out
     }
 
     /// `batch` row indices uniform over the valid rows, drawn on the device.
@@ -171,7 +210,27 @@ mod tests {
     }
 
     #[test]
+    fn resizing_keeps_the_newest_rows_in_insertion_order() {
+        let dev = Device::flex();
+        let mut r = Replay::new(10, (3, 2, 1), &dev);
+        r.insert(batch(0, 7, &dev));
+        r.insert(batch(7, 6, &dev)); // rows 3..13 live, wrapped: pos 3
+        let small = r.resized(4);
+        assert_eq!((small.len, small.pos), (4, 0));
+        assert_eq!(values(&small.data.reward), vec![-90.0, -100.0, -110.0, -120.0]);
+        let big = r.resized(25);
+        assert_eq!((big.len, big.pos), (10, 10));
+        let want: Vec<f32> = (3..13).map(|k| -((k * 10) as f32)).collect();
+        assert_eq!(values(&big.data.reward)[..10], want[..]);
+        assert_eq!(values(&big.data.obs)[..3], [30.0, 31.0, 32.0]);
+        let mut grown = big;
+        grown.insert(batch(13, 2, &dev));
+        assert_eq!(values(&grown.data.reward)[10..12], [-130.0, -140.0]);
+    }
+
+    #[test]
     fn sampling_is_uniform_over_the_valid_rows() {
+        let _rng = crate::rl::TEST_RNG.lock().unwrap_or_else(|e| e.into_inner());
         let dev = Device::flex();
         let mut r = Replay::new(100, (3, 2, 1), &dev);
         r.insert(batch(0, 20, &dev));

@@ -190,6 +190,14 @@ impl Sac {
         self.opt_alpha = take(&mut self.opt_alpha).load_record(alpha);
     }
 
+    /// A fresh temperature: log α = `log_alpha` with a new optimizer (finetuning does not load
+    /// pretraining's α, TASKS_REFERENCE.md §5).
+    pub fn reset_temperature(&mut self, log_alpha: f64) {
+        let t = Tensor::from_data(TensorData::new(vec![log_alpha as f32], [1]), &self.device).require_grad();
+        self.temperature = Temperature { log_alpha: Param::from_tensor(t) };
+        self.opt_alpha = AdamWConfig::new().with_weight_decay(0.0).init();
+    }
+
     pub fn alpha(&self) -> f32 {
         self.temperature.log_alpha.val().exp().into_scalar::<f32>()
     }
@@ -308,6 +316,7 @@ mod tests {
 
     #[test]
     fn polyak_target_follows_the_critic_slowly() {
+        let _rng = crate::rl::TEST_RNG.lock().unwrap_or_else(|e| e.into_inner());
         let dev = Device::flex();
         let config = SacConfig { tau: 0.5, batch: 4, ..SacConfig::tiny() };
         let mut sac = Sac::new(config, 3, 3, 1, &dev);

@@ -114,6 +114,11 @@ const BUILTIN: &[(&str, &str, &str)] = &[
         include_str!("../../assets/robots/g1_29dof.toml"),
         include_str!("../../assets/robots/g1_29dof.urdf"),
     ),
+    (
+        "pendulum",
+        include_str!("../../assets/robots/pendulum.toml"),
+        include_str!("../../assets/robots/pendulum.urdf"),
+    ),
 ];
 
 /// Names of the built-in robots.

@@ -101,7 +101,7 @@ pub fn bench(
         output_mean: vec![0.0; out],
         output_std: vec![if physics { 5.0 } else { 0.05 }; out],
     };
-    let model = WorldModel::new(config.clone(), dims, scaling, physics.then(|| spec.clone()), device)?;
+    let model = WorldModel::new(config.clone(), dims, scaling, physics.then(|| spec.clone().into()), device)?;
     let mut trainer = Trainer::new(model, device);
     let windows = data.windows(config.horizon);
     let mut times = Vec::new();

@@ -9,8 +9,8 @@ use burn::module::Module;
 use burn::tensor::Device;
 
 use super::WmError;
+use super::known::KnownModel;
 use super::model::{Scaling, WmConfig, WmDims, WmNet, WorldModel};
-use super::op::StepSpec;
 
 const FORMAT: &str = "lift world model 1";
 
@@ -79,13 +79,13 @@ pub fn read_state(run_dir: &Path) -> Result<WmState, WmError> {
 /// Load the model of `run_dir` on `device`; `spec` is the task's step (physics model).
 pub fn load(
     run_dir: &Path,
-    spec: Option<StepSpec>,
+    spec: Option<KnownModel>,
     device: &Device,
 ) -> Result<(WorldModel, WmState), WmError> {
     let st = read_state(run_dir)?;
     let path = checkpoint_dir(run_dir).join("state.json");
     if let Some(s) = &spec {
-        let want = WmDims { state: s.0.state_dim(), action: s.0.action_dim(), force: s.0.force_dim() };
+        let want = s.dims();
         if want != st.dims {
             return Err(bad(
                 &path,

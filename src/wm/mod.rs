@@ -8,13 +8,16 @@ mod codec;
 pub mod data;
 pub mod eval;
 pub mod gpu;
+mod known;
 pub mod model;
 pub mod op;
+pub mod pendulum;
 mod physics;
 mod step;
 pub mod train;
 
 pub use codec::{Carried, WmCodec, WmState};
+pub use known::KnownModel;
 pub use op::{StepSpec, physics_step};
 pub use physics::{Held, KnownPhysics, KnownStep, PdLaw, Recompute, StepGrads, quat_integrate_vjp};
 pub use step::{RowGrads, RowStep};

@@ -12,7 +12,7 @@ use burn::tensor::{Device, Tensor, TensorData};
 use crate::nn::Mlp;
 
 use super::WmError;
-use super::op::{StepSpec, physics_step};
+use super::known::KnownModel;
 
 /// Which model.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -179,7 +179,7 @@ pub struct WorldModel {
     pub dims: WmDims,
     pub net: WmNet,
     pub scaling: Scaling,
-    pub spec: Option<StepSpec>,
+    pub spec: Option<KnownModel>,
     /// Members used for prediction (the elites; all members of a physics model).
     pub elites: Vec<usize>,
     /// Scaling as tensors [1, width] on the model's device.
@@ -242,7 +242,7 @@ impl WorldModel {
         config: WmConfig,
         dims: WmDims,
         scaling: Scaling,
-        spec: Option<StepSpec>,
+        spec: Option<KnownModel>,
         device: &Device,
     ) -> Result<Self, WmError> {
         config.validate()?;
@@ -343,7 +343,7 @@ impl WorldModel {
             ModelKind::Physics => {
                 let spec = self.spec.as_ref().expect("physics model has its step");
                 let force = if residual { raw } else { raw.zeros_like() };
-                physics_step(state, action, force, spec)?
+                spec.step(state, action, force)?
             }
             ModelKind::Ensemble => state + raw,
         };

@@ -14,8 +14,8 @@ use rayon::prelude::*;
 
 use super::WmError;
 use super::data::{LogInfo, Transitions, Window};
+use super::known::KnownModel;
 use super::model::{ModelKind, Scaling, WindowBatch, WmConfig, WmDims, WorldModel};
-use super::op::StepSpec;
 
 /// A small deterministic generator (SplitMix64) for shuffles.
 #[derive(Clone, Debug)]
@@ -24,6 +24,13 @@ pub struct Shuffler(u64);
 impl Shuffler {
     pub fn new(seed: u64) -> Self {
         Self(seed ^ 0x9E37_79B9_7F4A_7C15)
+    }
+    /// The generator's state (to continue it after a restart: `from_state`).
+    pub fn state(&self) -> u64 {
+        self.0
+    }
+    pub fn from_state(state: u64) -> Self {
+        Self(state)
     }
     pub fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
@@ -173,7 +180,7 @@ pub fn fit_scaling(
     data: &WmData,
     config: &WmConfig,
     dims: WmDims,
-    spec: Option<&StepSpec>,
+    spec: Option<&KnownModel>,
 ) -> Result<Scaling, WmError> {
     let mut input = Moments::new(dims.state + dims.action);
     let out_dim = if config.model == ModelKind::Physics { dims.force } else { dims.state };
@@ -192,7 +199,7 @@ pub fn fit_scaling(
                 }
             }
             ModelKind::Physics => {
-                let step = &spec.expect("physics spec").0;
+                let step = spec.expect("physics spec");
                 let take = config.scale_rows.saturating_sub(sampled).min(rows.len());
                 let stride = (rows.len() / take.max(1)).max(1);
                 let picked: Vec<usize> = rows.iter().step_by(stride).take(take).copied().collect();

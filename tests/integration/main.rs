@@ -7,6 +7,8 @@ mod codegen_golden;
 mod env_layout;
 mod env_playground;
 mod env_tasks;
+mod ft_cli;
+mod ft_pendulum;
 mod layout;
 mod quat_kernel;
 mod rl_learning;

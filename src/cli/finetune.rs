@@ -1,0 +1,300 @@
+//! `lift finetune`: a pretrained policy and world model adapted to a target (Algorithm 1, or a
+//! baseline), one epoch at a time, with metrics, a checkpoint per epoch and resume
+//! (docs/finetune.md).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+
+use lift::envs::BatchEnv;
+use lift::envs::pendulum::{PendulumEnv, PendulumPhysics};
+use lift::ft::collect::EnvCollector;
+use lift::ft::pendulum::{PendulumImagine, PendulumTarget, check_finetune_config, known_physics};
+use lift::ft::{FinetuneConfig, Finetuner, Method, Resume, store};
+use lift::gpu::TrainBackend;
+use lift::rl::{Learner, Overrides, checkpoint};
+use lift::wm::KnownModel;
+use lift::wm::model::{ModelKind, WmConfig};
+
+use super::{context, write_atomic};
+
+#[derive(Args, Debug)]
+pub struct FinetuneArgs {
+    /// Run directory of `lift pretrain` (its checkpoint: actor, critics, optimizer moments,
+    /// normalizer). Not read by --method ssrl beyond its network sizes.
+    #[arg(long)]
+    policy: Option<PathBuf>,
+    /// Run directory of `lift wm train` (physics model for lift, ensemble for mbpo), or `none`
+    /// for a fresh model (the "no WM pretraining" ablation). Not used by --method sac.
+    #[arg(long)]
+    wm: Option<String>,
+    /// Target: a shipped name (`pendulum-heavy`) or a target TOML file.
+    #[arg(long)]
+    target: Option<String>,
+    /// Commanded forward speed of a humanoid target (m/s).
+    #[arg(long)]
+    speed: Option<f64>,
+    /// lift, sac, mbpo or ssrl.
+    #[arg(long, default_value = "lift")]
+    method: String,
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Epochs to run in total (default: the config's).
+    #[arg(long)]
+    epochs: Option<usize>,
+    /// TOML file with a [finetune] table (`ft::FinetuneConfig` fields) and a [wm] table for a
+    /// fresh model.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Run directory (created; an existing run is never overwritten).
+    #[arg(long, default_value = "runs/finetune")]
+    out: PathBuf,
+    /// Continue the run in this directory from its last completed epoch.
+    #[arg(long)]
+    resume: Option<PathBuf>,
+    /// Training backend: auto (wgpu on a GPU, flex on the CPU adapter), wgpu or flex.
+    #[arg(long, default_value = "auto")]
+    backend: String,
+}
+
+/// config.json of a finetuning run: everything needed to continue it.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+struct FtRunConfig {
+    task: String,
+    method: Method,
+    policy: Option<PathBuf>,
+    wm: Option<String>,
+    target: PendulumTarget,
+    finetune: FinetuneConfig,
+    wm_config: WmConfig,
+    backend: TrainBackend,
+    adapter: String,
+    lift_version: String,
+}
+
+/// The task a pretraining run trained (its checkpoint's record).
+fn policy_task(dir: &Path) -> Result<(String, lift::rl::CheckpointState)> {
+    let st = checkpoint::read_state(dir).with_context(|| format!("--policy {}", dir.display()))?;
+    Ok((st.task.clone(), st))
+}
+
+fn new_run(args: &FinetuneArgs, backend: TrainBackend, adapter: &str) -> Result<FtRunConfig> {
+    let method: Method = args.method.parse().map_err(anyhow::Error::msg).context("--method")?;
+    let target_name = args.target.as_deref().context("--target: required (a shipped name or a TOML file)")?;
+    let policy = args.policy.clone().context("--policy: required (a `lift pretrain` run directory)")?;
+    let (task, _) = policy_task(&policy)?;
+    if task != "pendulum" {
+        bail!(
+            "--policy {}: a `{task}` policy; finetuning runs on the pendulum system so far (the humanoid \
+             target env and imagination are not built yet, docs/finetune.md)",
+            policy.display()
+        );
+    }
+    if args.speed.is_some() {
+        bail!("--speed: the pendulum target has no velocity command");
+    }
+    let target = PendulumTarget::load(target_name).context("--target")?;
+    let mut finetune = check_finetune_config();
+    let mut wm_config = lift::ft::pendulum::check_wm_config();
+    if let Some(path) = &args.config {
+        let o = Overrides::load(path).context("--config")?;
+        finetune = o.apply("finetune", &finetune).context("--config")?;
+        wm_config = o.apply("wm", &wm_config).context("--config")?;
+    }
+    if let Some(s) = args.seed {
+        finetune.seed = s;
+    }
+    if let Some(e) = args.epochs {
+        finetune.epochs = e;
+    }
+    finetune.validate().context("--config, --epochs")?;
+    let wm = match method {
+        Method::Sac => {
+            if args.wm.as_deref().is_some_and(|w| w != "none") {
+                bail!("--wm: --method sac finetunes without a world model; drop --wm");
+            }
+            None
+        }
+        Method::Ssrl => {
+            if args.wm.as_deref().is_some_and(|w| w != "none") {
+                bail!("--wm: --method ssrl starts from scratch (no pretrained model); use --wm none");
+            }
+            Some("none".to_string())
+        }
+        Method::Lift | Method::Mbpo => {
+            Some(args.wm.clone().context("--wm: required (a `lift wm train` run directory, or none)")?)
+        }
+    };
+    wm_config.model = if method == Method::Mbpo { ModelKind::Ensemble } else { ModelKind::Physics };
+    Ok(FtRunConfig {
+        task,
+        method,
+        policy: Some(policy),
+        wm,
+        target,
+        finetune,
+        wm_config,
+        backend,
+        adapter: adapter.into(),
+        lift_version: env!("CARGO_PKG_VERSION").into(),
+    })
+}
+
+/// The world model a new run starts from: a pretrained run's, or a fresh one.
+fn start_model(
+    rc: &FtRunConfig,
+    known: &KnownModel,
+    device: &burn::tensor::Device,
+) -> Result<Option<lift::wm::model::WorldModel>> {
+    let Some(wm) = &rc.wm else { return Ok(None) };
+    if wm == "none" {
+        return Ok(Some(lift::ft::pendulum::fresh_model(device, &rc.wm_config)?));
+    }
+    let dir = Path::new(wm);
+    let at = || format!("--wm {}", dir.display());
+    let st = lift::wm::checkpoint::read_state(dir).with_context(at)?;
+    if st.task != rc.task {
+        bail!("--wm {}: a world model of `{}`, the policy's task is `{}`", dir.display(), st.task, rc.task);
+    }
+    let want = rc.wm_config.model;
+    if st.config.model != want {
+        bail!(
+            "--wm {}: a {:?} model; --method {:?} needs a {want:?} model",
+            dir.display(),
+            st.config.model,
+            rc.method
+        );
+    }
+    let spec = (want == ModelKind::Physics).then(|| known.clone());
+    let (model, _) = lift::wm::checkpoint::load(dir, spec, device).with_context(at)?;
+    Ok(Some(model))
+}
+
+pub fn run(adapter: &str, args: FinetuneArgs) -> Result<()> {
+    let ctx = context(adapter)?;
+    let backend = TrainBackend::resolve(args.backend.parse().with_context(|| "--backend")?, &ctx);
+    let device = ctx.train_device(backend)?;
+    let (out, rc, resumed) = match &args.resume {
+        Some(dir) => {
+            if args.policy.is_some() || args.wm.is_some() || args.target.is_some() || args.config.is_some() {
+                bail!(
+                    "--resume {}: a resumed run keeps its settings; drop --policy, --wm, --target and --config",
+                    dir.display()
+                );
+            }
+            let path = dir.join("config.json");
+            let text = std::fs::read_to_string(&path)
+                .with_context(|| format!("--resume {}: cannot read", path.display()))?;
+            let mut rc: FtRunConfig = serde_json::from_str(&text)
+                .with_context(|| format!("--resume {}: not a finetuning run config", path.display()))?;
+            if let Some(e) = args.epochs {
+                rc.finetune.epochs = e;
+            }
+            (dir.clone(), rc, true)
+        }
+        None => {
+            let rc = new_run(&args, backend, &ctx.summary.name)?;
+            if args.out.join("config.json").exists() {
+                bail!(
+                    "--out {}: holds a run already (config.json); choose another directory or --resume it",
+                    args.out.display()
+                );
+            }
+            (args.out.clone(), rc, false)
+        }
+    };
+    let target: PendulumPhysics = rc.target.pendulum;
+    let known = KnownModel::from(known_physics(&PendulumPhysics::default())?);
+    let env = PendulumEnv::with_physics(&ctx, 1, &target)?;
+    let dims = env.dims();
+    let (learner, model, resume, train) = if resumed && store::checkpoint_dir(&out).exists() {
+        let r = store::load(&out, Some(known.clone()), &device)
+            .with_context(|| format!("--resume {}", out.display()))?;
+        let resume = Resume { epoch: r.state.epochs_done, buffer: r.buffer, rng_state: r.state.rng_state };
+        (r.learner, r.model, Some(resume), r.state.train)
+    } else {
+        let policy = rc.policy.as_ref().context("config.json: no policy")?;
+        let (_, st) = policy_task(policy)?;
+        let learner = if rc.method == Method::Ssrl {
+            Learner::new(st.config.sac.clone(), dims, &device, st.config.normalize)
+        } else {
+            checkpoint::load(policy, dims, &device)
+                .with_context(|| format!("--policy {}", policy.display()))?
+                .0
+        };
+        (learner, start_model(&rc, &known, &device)?, None, st.config)
+    };
+    if !resumed {
+        // Everything loaded: only now does the run directory appear.
+        std::fs::create_dir_all(&out).with_context(|| format!("--out {}", out.display()))?;
+        write_atomic(&out.join("config.json"), serde_json::to_string_pretty(&rc)?.as_bytes())?;
+    }
+    let done = resume.as_ref().map_or(0, |r| r.epoch);
+    if done >= rc.finetune.epochs {
+        bail!("--epochs: the run has done {done} epochs already; ask for more");
+    }
+    let collector =
+        EnvCollector::new(&ctx, env, (rc.finetune.seed as u32 ^ 0x7a9).wrapping_add(done as u32))?;
+    let eval_env = PendulumEnv::with_physics(&ctx, rc.finetune.eval_envs, &target)?;
+    let mut ft = Finetuner::new(
+        rc.finetune.clone(),
+        rc.method,
+        learner,
+        model,
+        collector,
+        PendulumImagine::new(target),
+        eval_env,
+        200,
+        &device,
+        resume,
+    )?;
+    let metrics_path = out.join("metrics.jsonl");
+    let mut metrics = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&metrics_path)
+        .with_context(|| format!("{}", metrics_path.display()))?;
+    eprintln!(
+        "finetuning ({:?}) the `{}` policy in target `{}` from epoch {done} to {}",
+        rc.method, rc.task, rc.target.name, rc.finetune.epochs
+    );
+    let bar = indicatif::ProgressBar::new(rc.finetune.epochs as u64);
+    bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} epoch {pos}/{len} {msg}").unwrap());
+    bar.set_position(done as u64);
+    let mut last = None;
+    while ft.epoch < rc.finetune.epochs {
+        let r = ft.run_epoch(&ctx)?;
+        use std::io::Write;
+        writeln!(metrics, "{}", serde_json::to_string(&r)?)
+            .with_context(|| format!("{}", metrics_path.display()))?;
+        metrics.flush()?;
+        let model = ft.trainer.as_ref().map(|t| &t.model);
+        store::save(
+            &out,
+            &rc.task,
+            &ft.learner,
+            &train,
+            model,
+            &ft.env_buffer,
+            ft.epoch,
+            ft.rng_state(),
+            lift::ft::collect::Collector::finished_returns(&ft.collector),
+        )
+        .with_context(|| format!("--out {}", out.display()))?;
+        bar.set_position(ft.epoch as u64);
+        bar.set_message(format!(
+            "env steps {}, eval return {:.1}, model rows/s {:.0}",
+            r.env_steps, r.eval.mean_return, r.rollout_steps_per_s
+        ));
+        last = Some(r);
+    }
+    bar.finish();
+    let last = last.expect("at least one epoch ran");
+    println!(
+        "{}",
+        serde_json::json!({ "run": out, "task": rc.task, "method": rc.method, "target": rc.target.name,
+            "epochs": ft.epoch, "env_steps": last.env_steps, "eval": last.eval })
+    );
+    Ok(())
+}

@@ -1,0 +1,50 @@
+//! Finetuning (LIFT stage 3, TASKS_REFERENCE.md §5, docs/finetune.md): a pretrained policy
+//! adapts to a target environment, collecting data there only with its deterministic policy
+//! while all exploration happens inside the world model (Algorithm 1), and the baselines the
+//! paper compares with.
+//!
+//! - `config`: every number of the loop (`FinetuneConfig`, the paper's by default) and the
+//!   methods (`Method`);
+//! - `buffer`: the env buffer of real transitions (host, FIFO);
+//! - `collect`: deterministic (or, for the SAC baseline, stochastic) collection in one target
+//!   env, reset when done;
+//! - `rollout`: imagination rollouts of the world model with the stochastic actor, rewards and
+//!   terminations from the task's own code (`Imagine`);
+//! - `run`: Algorithm 1 and the SAC baseline, per epoch;
+//! - `store`: the per-epoch checkpoint (learner, model, the whole env buffer) for resuming;
+//! - `pendulum`: the CI-sized system: the pendulum as a robot (known physics from its URDF),
+//!   targets that change its mass, length and joint friction.
+
+pub mod buffer;
+pub mod collect;
+pub mod config;
+pub mod pendulum;
+pub mod rollout;
+pub mod run;
+pub mod store;
+
+pub use buffer::{EnvBuffer, RealRow};
+pub use config::{FinetuneConfig, Method};
+pub use rollout::{Imagine, RolloutStats, rollout};
+pub use run::{EpochReport, Finetuner, PhaseSeconds, Resume};
+
+/// Errors of finetuning; each names the file, field or run at fault.
+#[derive(Debug, thiserror::Error)]
+pub enum FtError {
+    #[error("{0}")]
+    Config(String),
+    #[error(transparent)]
+    Env(#[from] crate::envs::EnvError),
+    #[error(transparent)]
+    Rl(#[from] crate::rl::RlError),
+    #[error(transparent)]
+    Wm(#[from] crate::wm::WmError),
+    #[error("tensor read: {0:?}")]
+    TensorRead(burn::tensor::DataError),
+}
+
+impl From<burn::tensor::DataError> for FtError {
+    fn from(e: burn::tensor::DataError) -> Self {
+        Self::TensorRead(e)
+    }
+}

@@ -1,0 +1,149 @@
+//! Imagination rollouts (TASKS_REFERENCE.md §4 items 5, 8, 10; paper Algorithm 1 line 9): from
+//! start states of the env buffer, H steps of the world model with the stochastic actor. Each
+//! step: the actor acts on the (σ-noised) observation of the current state, the model predicts
+//! the next state's mean and log-variance, the task's own code gives reward and termination of
+//! the transition, and rows that are done start again from their start state. The propagated
+//! state is the mean; the predicted σ only perturbs what the actor sees. Everything stays on
+//! the training device within the rollout; rows with a non-finite value (a diverged model) are
+//! dropped after it, counted, and restart from their start state like done ones.
+
+use burn::tensor::{Bool, Device, Distribution, Int, Tensor, TensorData};
+
+use crate::gpu::GpuContext;
+use crate::rl::{Batch, Learner};
+use crate::wm::model::WorldModel;
+
+use super::FtError;
+
+/// What a rollout needs of the task: the observation of a world-model state, the noise map
+/// and reward and termination by the task's own code.
+pub trait Imagine {
+    /// Noise-free (actor observation, privileged observation) rows of world-model state rows.
+    fn observe(&self, wm: Tensor<2>) -> (Tensor<2>, Tensor<2>);
+    /// The std of each actor-observation entry for world-model state std rows (the entries
+    /// that get no noise are 0).
+    fn obs_std(&self, wm_std: Tensor<2>) -> Tensor<2>;
+    /// Reward and terminated ([B, 1] each) of imagined transitions `state → next` under
+    /// `action`, computed by the code the task's env uses.
+    fn judge(
+        &mut self,
+        ctx: &GpuContext,
+        state: &Tensor<2>,
+        action: &Tensor<2>,
+        next: &Tensor<2>,
+    ) -> Result<(Tensor<2>, Tensor<2>), FtError>;
+}
+
+/// What one rollout did.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
+pub struct RolloutStats {
+    /// Rows kept (finite) and dropped.
+    pub rows: usize,
+    pub nonfinite: usize,
+    /// Fraction of kept rows that terminated.
+    pub done_fraction: f64,
+    pub mean_reward: f64,
+    /// Mean std of the noise on the actor's observation (over steps, rows and entries).
+    pub obs_noise_std: f64,
+}
+
+/// Rows that hold only finite values, as a [B, 1] bool.
+fn finite_rows(x: &Tensor<2>) -> Tensor<2, Bool> {
+    (x.clone() - x.clone()).sum_dim(1).equal_elem(0.0)
+}
+
+/// `x` where `keep` ([B, 1]) holds, `other` elsewhere.
+fn pick(keep: &Tensor<2, Bool>, x: Tensor<2>, other: Tensor<2>) -> Tensor<2> {
+    let dims = x.dims();
+    x.mask_where(keep.clone().bool_not().expand(dims), other)
+}
+
+/// Roll `model` (prediction on `plain`, the training device's plain device) for `horizon`
+/// steps from `starts` (world-model state, actor observation, privileged observation rows on
+/// the learner's device) with the learner's stochastic actor. Returns the finite transitions
+/// (rows of step 0 first; None if none is) and what happened.
+#[allow(clippy::too_many_arguments)]
+pub fn rollout<I: Imagine>(
+    ctx: &GpuContext,
+    model: &WorldModel,
+    plain: &Device,
+    learner: &Learner,
+    task: &mut I,
+    starts: (Tensor<2>, Tensor<2>, Tensor<2>),
+    horizon: usize,
+    obs_noise: bool,
+) -> Result<(Option<Batch>, RolloutStats), FtError> {
+    let dev = learner.sac.device.clone();
+    let (s0, o0, p0) = starts;
+    let b = s0.dims()[0];
+    let (mut s, mut obs, mut pv) = (s0.clone(), o0.clone(), p0.clone());
+    let mut parts = Vec::with_capacity(horizon);
+    let mut noise_std: Option<Tensor<1>> = None;
+    for _ in 0..horizon {
+        let a = learner.act_tensor(obs.clone(), true);
+        let pred = model.predict(s.clone().to_device(plain), a.clone().to_device(plain), true)?;
+        let next = pred.mean.to_device(&dev);
+        let (reward, terminated) = task.judge(ctx, &s, &a, &next)?;
+        let (clean, npv) = task.observe(next.clone());
+        let nobs = if obs_noise {
+            let std = task.obs_std(pred.logvar.mul_scalar(0.5).exp().to_device(&dev));
+            let m = std.clone().mean();
+            noise_std = Some(match noise_std {
+                None => m,
+                Some(x) => x + m,
+            });
+            let eps = Tensor::random(clean.dims(), Distribution::Normal(0.0, 1.0), &dev);
+            clean + std * eps
+        } else {
+            clean
+        };
+        let row = Batch {
+            obs,
+            privileged: pv,
+            action: a,
+            reward,
+            next_obs: nobs.clone(),
+            next_privileged: npv.clone(),
+            terminated: terminated.clone(),
+        };
+        // Continue where the row is finite and not done; restart from the start otherwise.
+        let go = finite_rows(&next)
+            .bool_and(finite_rows(&nobs))
+            .bool_and(finite_rows(&row.reward))
+            .bool_and(terminated.lower_elem(0.5));
+        s = pick(&go, next, s0.clone());
+        obs = pick(&go, nobs, o0.clone());
+        pv = pick(&go, npv, p0.clone());
+        parts.push(row);
+    }
+    let all = Batch::cat(parts);
+    // One read after the rollout: which rows are finite, their rewards and terminations.
+    let ok = finite_rows(&all.obs)
+        .bool_and(finite_rows(&all.next_obs))
+        .bool_and(finite_rows(&all.privileged))
+        .bool_and(finite_rows(&all.next_privileged))
+        .bool_and(finite_rows(&all.reward));
+    let ok: Vec<bool> = ok.into_data().try_to_vec::<bool>()?;
+    let keep: Vec<i64> = (0..ok.len()).filter(|&i| ok[i]).map(|i| i as i64).collect();
+    let n = keep.len();
+    let obs_noise_std = match noise_std {
+        Some(x) => x.into_scalar::<f32>() as f64 / horizon as f64,
+        None => 0.0,
+    };
+    let mut stats = RolloutStats { rows: n, nonfinite: b * horizon - n, obs_noise_std, ..Default::default() };
+    if n == 0 {
+        return Ok((None, stats));
+    }
+    let kept = if n == ok.len() {
+        all
+    } else {
+        all.select(Tensor::<1, Int>::from_data(TensorData::new(keep, [n]), &dev))
+    };
+    let rd: Vec<f32> = Tensor::cat(vec![kept.reward.clone(), kept.terminated.clone()], 1)
+        .mean_dim(0)
+        .into_data()
+        .try_to_vec::<f32>()?;
+    stats.mean_reward = rd[0] as f64;
+    stats.done_fraction = rd[1] as f64;
+    Ok((Some(kept), stats))
+}

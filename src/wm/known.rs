@@ -1,0 +1,62 @@
+//! `KnownModel`: the known physics a physics-informed world model completes with its network's
+//! generalized forces. Two kinds: a floating-base robot's row step (`StepSpec`, the burn
+//! operation over `RowStep` on flex and the generated kernels on wgpu) and the one-joint
+//! pendulum of the finetuning check (`PendulumKnown`, plain tensor operations, so burn's
+//! autodiff differentiates it).
+
+use burn::tensor::Tensor;
+
+use super::WmError;
+use super::model::WmDims;
+use super::op::{StepSpec, physics_step};
+use super::pendulum::PendulumKnown;
+
+#[derive(Clone, Debug)]
+pub enum KnownModel {
+    Robot(StepSpec),
+    Pendulum(PendulumKnown),
+}
+
+impl From<StepSpec> for KnownModel {
+    fn from(s: StepSpec) -> Self {
+        Self::Robot(s)
+    }
+}
+
+impl From<PendulumKnown> for KnownModel {
+    fn from(p: PendulumKnown) -> Self {
+        Self::Pendulum(p)
+    }
+}
+
+impl KnownModel {
+    /// (state, action, force) sizes.
+    pub fn dims(&self) -> WmDims {
+        match self {
+            Self::Robot(s) => {
+                WmDims { state: s.0.state_dim(), action: s.0.action_dim(), force: s.0.force_dim() }
+            }
+            Self::Pendulum(_) => WmDims { state: PendulumKnown::STATE, action: 1, force: 1 },
+        }
+    }
+
+    /// The next state rows of `state` under `action` with the generalized forces `force`.
+    pub fn step(&self, state: Tensor<2>, action: Tensor<2>, force: Tensor<2>) -> Result<Tensor<2>, WmError> {
+        match self {
+            Self::Robot(spec) => physics_step(state, action, force, spec),
+            Self::Pendulum(p) => Ok(p.step(state, action, force)),
+        }
+    }
+
+    /// The force that makes the known step map `row` to `next` under `action` (f64; the output
+    /// scale of the residual head). An error where the step does not determine it.
+    pub fn force_estimate(&self, row: &[f64], action: &[f64], next: &[f64]) -> Result<Vec<f64>, WmError> {
+        match self {
+            Self::Robot(spec) => spec.0.force_estimate(row, action, next),
+            Self::Pendulum(p) => p
+                .force_estimate(row, action[0], next)
+                .map(|f| vec![f])
+                .ok_or_else(|| WmError::Numeric("the speed clip hides the force of this transition".into())),
+        }
+    }
+}

@@ -1,0 +1,223 @@
+//! `lift finetune` through the binary on the pendulum (issue 12, must-show 4): a pretraining
+//! run and a world model from its log, finetuning with metrics and a checkpoint per epoch, a
+//! killed run resumed from its last epoch with every env transition kept, and bad inputs
+//! refused with one line naming the culprit.
+
+use std::path::Path;
+
+use crate::support::{lift, metrics, run, run_ok, scratch};
+
+const FT_CONFIG: &str = "[finetune]\nhupts_base = 2.0\nhupts_slope = 0.0\nhupts_max = 2\nrollout_starts = 32\n\
+model_samples = 256\nreal_samples = 16\nupdates_per_block = 2\neval_envs = 4\n";
+const WM_CONFIG: &str = "[wm]\nhidden = [32, 32]\nl2 = [2.5e-5, 5e-5, 1e-4]\nbatch = 64\nmax_epochs = 3\n";
+
+/// A pendulum pretraining run with its transition log, and a world model trained on the log.
+fn sources(dir: &Path) -> (std::path::PathBuf, std::path::PathBuf) {
+    let (policy, log, wm) = (dir.join("policy"), dir.join("log"), dir.join("wm"));
+    run_ok(lift().args(["pretrain", "--task", "pendulum", "--steps", "400", "--envs", "4"]).args([
+        "--out".as_ref(),
+        policy.as_os_str(),
+        "--log-transitions".as_ref(),
+        log.as_os_str(),
+    ]));
+    let cfg = dir.join("wm.toml");
+    std::fs::write(&cfg, WM_CONFIG).unwrap();
+    run_ok(lift().args(["wm", "train"]).args([
+        "--data".as_ref(),
+        log.as_os_str(),
+        "--out".as_ref(),
+        wm.as_os_str(),
+        "--config".as_ref(),
+        cfg.as_os_str(),
+    ]));
+    (policy, wm)
+}
+
+fn finetune(policy: &Path, wm: &Path, out: &Path, cfg: &Path, epochs: &str) -> std::process::Command {
+    finetune_to(policy, wm, out, cfg, epochs, Path::new("pendulum-damped"))
+}
+
+fn finetune_to(
+    policy: &Path,
+    wm: &Path,
+    out: &Path,
+    cfg: &Path,
+    epochs: &str,
+    target: &Path,
+) -> std::process::Command {
+    let mut c = lift();
+    c.args(["finetune", "--epochs", epochs, "--target"]).arg(target).args([
+        "--policy".as_ref(),
+        policy.as_os_str(),
+        "--wm".as_ref(),
+        wm.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "--config".as_ref(),
+        cfg.as_os_str(),
+    ]);
+    c
+}
+
+fn state(out: &Path) -> serde_json::Value {
+    try_state(out).expect("checkpoint/state.json")
+}
+
+/// The checkpoint record, or None while there is none (or it is being swapped in).
+fn try_state(out: &Path) -> Option<serde_json::Value> {
+    serde_json::from_str(&std::fs::read_to_string(out.join("checkpoint/state.json")).ok()?).ok()
+}
+
+/// Complete lines of metrics.jsonl (a line being written is not counted).
+fn complete_lines(out: &Path) -> usize {
+    std::fs::read_to_string(out.join("metrics.jsonl")).map_or(0, |t| t.matches('\n').count())
+}
+
+#[test]
+fn finetune_runs_checkpoints_every_epoch_and_a_killed_run_resumes_with_its_env_data() {
+    if crate::gpu!().is_none() {
+        return;
+    }
+    let dir = scratch("ft_cli", "resume");
+    let (policy, wm) = sources(&dir);
+    let cfg = dir.join("ft.toml");
+    std::fs::write(&cfg, FT_CONFIG).unwrap();
+    let out = dir.join("run");
+    let stdout = run_ok(&mut finetune(&policy, &wm, &out, &cfg, "1"));
+    let summary = crate::support::last_json(&stdout);
+    assert_eq!(summary["epochs"], 1);
+    let m = metrics(&out);
+    assert_eq!(m.len(), 1);
+    // Prefill (200) and one epoch (200) of target steps; 2 blocks × 32 starts × H(0) = 1 rows.
+    assert_eq!(m[0]["env_steps"], 400);
+    assert_eq!(m[0]["rollout"]["rows"], 64);
+    for k in ["model_fit", "collect", "rollout", "update", "eval"] {
+        assert!(m[0]["seconds"][k].as_f64().unwrap() >= 0.0, "{k}");
+    }
+    assert!(m[0]["eval"]["mean_return"].as_f64().unwrap().is_finite());
+    assert_eq!(state(&out)["pushed"], 400);
+    // A second run into the same directory is refused; nothing is overwritten.
+    let (ok, _, err) = run(&mut finetune(&policy, &wm, &out, &cfg, "2"));
+    assert!(!ok && err.contains("holds a run already"), "{err}");
+    assert_eq!(metrics(&out).len(), 1);
+    // Kill a resumed run during its third epoch (after the second's checkpoint).
+    let mut child = lift()
+        .args(["finetune", "--epochs", "6", "--resume".as_ref(), out.as_os_str().to_str().unwrap()])
+        .stderr(std::process::Stdio::null())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    while complete_lines(&out) < 2 {
+        assert!(t0.elapsed().as_secs() < 300, "the resumed run made no progress");
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    // Wait for the second epoch's checkpoint (written after its metrics line).
+    while try_state(&out).is_none_or(|s| s["epochs_done"] != 2) {
+        assert!(t0.elapsed().as_secs() < 300);
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let done = state(&out)["epochs_done"].as_u64().unwrap() as usize;
+    let lines = metrics(&out).len();
+    assert!(done >= 2 && lines >= done, "{done} epochs saved, {lines} metric lines");
+    run_ok(lift().args(["finetune", "--epochs", "4", "--resume", out.to_str().unwrap()]));
+    let m = metrics(&out);
+    // Every epoch after the last checkpoint ran again from it; env data continue where it ended.
+    let st = state(&out);
+    assert_eq!(st["epochs_done"], 4);
+    assert_eq!(st["pushed"], 200 + 4 * 200, "{st}");
+    assert_eq!(st["buffer_rows"], 1000);
+    assert_eq!(m.last().unwrap()["epoch"], 3);
+    assert_eq!(m.last().unwrap()["env_steps"], 1000);
+    // The baselines and the ablation run one epoch each: SAC without a model (no rollouts),
+    // MBPO with a fresh ensemble, SSRL from scratch, LIFT without a pretrained model.
+    for (method, wm_arg, name) in [
+        ("sac", None, "sac"),
+        ("mbpo", Some("none"), "mbpo"),
+        ("ssrl", Some("none"), "ssrl"),
+        ("lift", Some("none"), "nowm"),
+    ] {
+        let o = dir.join(name);
+        let mut c = lift();
+        c.args(["finetune", "--target", "pendulum-damped", "--epochs", "1", "--method", method])
+            .arg("--policy")
+            .arg(&policy)
+            .arg("--out")
+            .arg(&o)
+            .arg("--config")
+            .arg(&cfg);
+        if let Some(w) = wm_arg {
+            c.args(["--wm", w]);
+        }
+        run_ok(&mut c);
+        let r = &metrics(&o)[0];
+        assert_eq!(r["method"], method, "{name}");
+        assert_eq!(r["env_steps"], 400, "{name}");
+        assert_eq!(r["rollout"]["rows"].as_u64().unwrap() > 0, method != "sac", "{name}: {r}");
+        assert_eq!(r["model_fit"].is_null(), method == "sac", "{name}");
+    }
+}
+
+#[test]
+fn bad_finetune_inputs_are_one_line_errors_naming_the_culprit() {
+    if crate::gpu!().is_none() {
+        return;
+    }
+    let dir = scratch("ft_cli", "bad");
+    let (policy, wm) = sources(&dir);
+    let cfg = dir.join("ft.toml");
+    std::fs::write(&cfg, FT_CONFIG).unwrap();
+    let check = |c: &mut std::process::Command, needles: &[&str]| {
+        let (ok, _, err) = run(c);
+        assert!(!ok, "accepted: {err}");
+        let last = err.trim().lines().last().unwrap_or("").to_string();
+        for n in needles {
+            assert!(err.contains(n), "`{n}` not in: {err}");
+        }
+        assert!(!last.is_empty());
+    };
+    // A world model where a policy is expected, and the reverse.
+    check(&mut finetune(&wm, &wm, &dir.join("o1"), &cfg, "1"), &["--policy", "state.json"]);
+    check(&mut finetune(&policy, &policy, &dir.join("o2"), &cfg, "1"), &["--wm", "state.json"]);
+    // A target file with an unknown key.
+    let bad_target = dir.join("target.toml");
+    std::fs::write(&bad_target, "name = \"x\"\n[pendulum]\nmas = 2.0\n").unwrap();
+    check(&mut finetune_to(&policy, &wm, &dir.join("o3"), &cfg, "1", &bad_target), &["target.toml", "mas"]);
+    // An unknown [finetune] key.
+    let bad_cfg = dir.join("bad.toml");
+    std::fs::write(&bad_cfg, "[finetune]\nhupts = 3\n").unwrap();
+    check(&mut finetune(&policy, &wm, &dir.join("o4"), &bad_cfg, "1"), &["bad.toml", "hupts"]);
+    // A policy of another task.
+    let t1 = dir.join("t1");
+    run_ok(
+        lift()
+            .args([
+                "pretrain",
+                "--task",
+                "t1-lowdim-sim-finetune",
+                "--steps",
+                "2",
+                "--envs",
+                "2",
+                "--eval-envs",
+                "2",
+            ])
+            .arg("--out")
+            .arg(&t1),
+    );
+    check(&mut finetune(&t1, &wm, &dir.join("o5"), &cfg, "1"), &["--policy", "t1-lowdim-sim-finetune"]);
+    // SAC takes no model; an unknown method.
+    let mut c = finetune(&policy, &wm, &dir.join("o6"), &cfg, "1");
+    c.args(["--method", "sac"]);
+    check(&mut c, &["--wm", "sac"]);
+    let mut c = finetune(&policy, &wm, &dir.join("o7"), &cfg, "1");
+    c.args(["--method", "dreamer"]);
+    check(&mut c, &["--method", "dreamer"]);
+    // Resuming a directory that is no finetuning run.
+    check(lift().args(["finetune", "--resume"]).arg(&policy), &["--resume", "config.json"]);
+    for o in ["o1", "o2", "o3", "o4", "o5", "o6", "o7"] {
+        assert!(!dir.join(o).join("config.json").exists(), "{o}: a refused run wrote its config");
+    }
+}
