@@ -104,6 +104,25 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 2)]
         warmup: usize,
     },
+    /// Imagined transitions/s of a finetuning rollout (actor, world model with its known
+    /// physics, the task kernel's reward) on the pendulum system, fresh networks.
+    Rollout {
+        /// Start states per rollout (the paper's 400).
+        #[arg(long, default_value_t = 400)]
+        starts: usize,
+        #[arg(long, default_value_t = 10)]
+        horizon: usize,
+        /// World-model hidden widths (the paper's 4 × 400 by default).
+        #[arg(long, default_value = "400,400,400,400", value_delimiter = ',')]
+        hidden: Vec<usize>,
+        #[arg(long, default_value_t = 5)]
+        reps: usize,
+        #[arg(long, default_value_t = 1)]
+        warmup: usize,
+        /// Backend: auto (wgpu on a GPU, flex on the CPU adapter), wgpu, flex.
+        #[arg(long, default_value = "auto")]
+        backend: String,
+    },
     /// Simulator env-steps/s and physics-steps/s for a robot at several env counts.
     Sim {
         /// Built-in robot or sidecar path.
@@ -291,5 +310,27 @@ pub fn run(adapter: &str, cmd: BenchCommand) -> Result<()> {
             Ok(())
         }
         BenchCommand::Env { task, envs, steps, reps } => env::bench(adapter, &task, &envs, steps, reps),
+        BenchCommand::Rollout { starts, horizon, hidden, reps, warmup, backend } => {
+            let ctx = context(adapter)?;
+            let backend = TrainBackend::resolve(backend.parse().context("--backend")?, &ctx);
+            let device = ctx.train_device(backend)?;
+            let r = lift::ft::bench::bench_rollout(&ctx, &device, starts, horizon, &hidden, reps, warmup)
+                .context("--starts, --horizon, --hidden, --reps")?;
+            eprintln!(
+                "rollout of {} starts × H {} on {backend} ({}): {:.1} ms, {:.0} imagined transitions/s",
+                r.starts,
+                r.horizon,
+                ctx.summary.name,
+                r.seconds_median * 1e3,
+                r.rows_per_s
+            );
+            println!(
+                "{}",
+                serde_json::to_string_pretty(
+                    &serde_json::json!({ "bench": "rollout", "adapter": ctx.summary.name, "backend": backend, "result": r })
+                )?
+            );
+            Ok(())
+        }
     }
 }

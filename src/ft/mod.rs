@@ -15,6 +15,7 @@
 //! - `pendulum`: the CI-sized system: the pendulum as a robot (known physics from its URDF),
 //!   targets that change its mass, length and joint friction.
 
+pub mod bench;
 pub mod buffer;
 pub mod collect;
 pub mod config;

@@ -123,7 +123,9 @@ pub fn rollout<I: Imagine>(
         .bool_and(finite_rows(&all.privileged))
         .bool_and(finite_rows(&all.next_privileged))
         .bool_and(finite_rows(&all.reward));
-    let ok: Vec<bool> = ok.into_data().try_to_vec::<bool>()?;
+    // As f32: a bool tensor's element type differs between backends (u8, u32).
+    let ok: Vec<bool> =
+        ok.float().into_data().convert::<f32>().try_to_vec::<f32>()?.iter().map(|&x| x != 0.0).collect();
     let keep: Vec<i64> = (0..ok.len()).filter(|&i| ok[i]).map(|i| i as i64).collect();
     let n = keep.len();
     let obs_noise_std = match noise_std {

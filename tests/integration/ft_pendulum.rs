@@ -172,8 +172,14 @@ impl lift::ft::Imagine for Terminating {
 #[test]
 fn rollouts_chain_reset_when_done_and_score_with_the_kernel_reward() {
     let Some(ctx) = crate::gpu!() else { return };
+    // burn flex, and burn wgpu on the simulator's device.
+    for dev in [Device::flex(), ctx.burn_device().unwrap()] {
+        check_rollout(ctx, dev);
+    }
+}
+
+fn check_rollout(ctx: &lift::gpu::GpuContext, dev: Device) {
     use lift::ft::Imagine;
-    let dev = Device::flex();
     let cfg = lift::rl::check::PendulumRun::default().train.sac;
     let learner = lift::rl::Learner::new(cfg, (3, 3, 1), &dev, false);
     let model = lift::ft::pendulum::fresh_model(&dev, &check_wm_config()).unwrap().valid_on(&dev);
@@ -229,6 +235,5 @@ fn rollouts_chain_reset_when_done_and_score_with_the_kernel_reward() {
     let p =
         model.predict(batch.obs.clone().to_device(&dev), batch.action.clone().to_device(&dev), true).unwrap();
     let pm = v(&p.mean);
-    assert!(pm.iter().zip(&next).all(|(a, b)| (a - b).abs() < 1e-5));
-    let _ = task.observe(batch.next_obs);
+    assert!(pm.iter().zip(&next).all(|(a, b)| (a - b).abs() < 1e-5), "{dev:?}");
 }
