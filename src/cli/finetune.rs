@@ -9,7 +9,9 @@ use clap::Args;
 
 use lift::envs::BatchEnv;
 use lift::envs::pendulum::{PendulumEnv, PendulumPhysics};
-use lift::ft::collect::EnvCollector;
+use lift::ft::bridge::{self, Bridge};
+use lift::ft::buffer::RowDims;
+use lift::ft::collect::{Collector, EnvCollector};
 use lift::ft::pendulum::{PendulumImagine, PendulumTarget, check_finetune_config, known_physics};
 use lift::ft::{FinetuneConfig, Finetuner, Method, Resume, store};
 use lift::gpu::TrainBackend;
@@ -53,9 +55,38 @@ pub struct FinetuneArgs {
     /// Continue the run in this directory from its last completed epoch.
     #[arg(long)]
     resume: Option<PathBuf>,
+    /// Collect from a robot through this bridge directory instead of the simulated target
+    /// (docs/finetune.md, "Bridge protocol"); evaluation stays on the simulated target.
+    #[arg(long)]
+    bridge: Option<PathBuf>,
+    /// Seconds to wait for the robot's transitions before giving up.
+    #[arg(long, default_value_t = 600.0)]
+    bridge_timeout: f64,
     /// Training backend: auto (wgpu on a GPU, flex on the CPU adapter), wgpu or flex.
     #[arg(long, default_value = "auto")]
     backend: String,
+}
+
+/// `lift bridge robot`: the robot side of the bridge, played by the simulated target.
+#[derive(Args, Debug)]
+pub struct RobotArgs {
+    /// The bridge directory `lift finetune --bridge` uses.
+    #[arg(long)]
+    dir: PathBuf,
+    /// Target the simulated robot is (a shipped name or a target TOML file).
+    #[arg(long)]
+    target: String,
+    /// Transitions per batch.
+    #[arg(long, default_value_t = 200)]
+    rows: usize,
+    /// Batches to write before stopping.
+    #[arg(long)]
+    batches: usize,
+    /// Seconds to wait for the first policy.
+    #[arg(long, default_value_t = 600.0)]
+    timeout: f64,
+    #[arg(long, default_value_t = 0)]
+    seed: u32,
 }
 
 /// config.json of a finetuning run: everything needed to continue it.
@@ -68,6 +99,10 @@ struct FtRunConfig {
     target: PendulumTarget,
     finetune: FinetuneConfig,
     wm_config: WmConfig,
+    #[serde(default)]
+    bridge: Option<PathBuf>,
+    #[serde(default)]
+    bridge_timeout_s: f64,
     backend: TrainBackend,
     adapter: String,
     lift_version: String,
@@ -135,6 +170,8 @@ fn new_run(args: &FinetuneArgs, backend: TrainBackend, adapter: &str) -> Result<
         target,
         finetune,
         wm_config,
+        bridge: args.bridge.clone(),
+        bridge_timeout_s: args.bridge_timeout,
         backend,
         adapter: adapter.into(),
         lift_version: env!("CARGO_PKG_VERSION").into(),
@@ -208,9 +245,11 @@ pub fn run(adapter: &str, args: FinetuneArgs) -> Result<()> {
     let known = KnownModel::from(known_physics(&PendulumPhysics::default())?);
     let env = PendulumEnv::with_physics(&ctx, 1, &target)?;
     let dims = env.dims();
+    let mut consumed = Vec::new();
     let (learner, model, resume, train) = if resumed && store::checkpoint_dir(&out).exists() {
         let r = store::load(&out, Some(known.clone()), &device)
             .with_context(|| format!("--resume {}", out.display()))?;
+        consumed = r.state.bridge_consumed.clone();
         let resume = Resume { epoch: r.state.epochs_done, buffer: r.buffer, rng_state: r.state.rng_state };
         (r.learner, r.model, Some(resume), r.state.train)
     } else {
@@ -234,67 +273,133 @@ pub fn run(adapter: &str, args: FinetuneArgs) -> Result<()> {
     if done >= rc.finetune.epochs {
         bail!("--epochs: the run has done {done} epochs already; ask for more");
     }
-    let collector =
-        EnvCollector::new(&ctx, env, (rc.finetune.seed as u32 ^ 0x7a9).wrapping_add(done as u32))?;
-    let eval_env = PendulumEnv::with_physics(&ctx, rc.finetune.eval_envs, &target)?;
-    let mut ft = Finetuner::new(
-        rc.finetune.clone(),
-        rc.method,
-        learner,
-        model,
-        collector,
-        PendulumImagine::new(target),
-        eval_env,
-        200,
-        &device,
-        resume,
-    )?;
-    let metrics_path = out.join("metrics.jsonl");
-    let mut metrics = std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(&metrics_path)
-        .with_context(|| format!("{}", metrics_path.display()))?;
-    eprintln!(
-        "finetuning ({:?}) the `{}` policy in target `{}` from epoch {done} to {}",
-        rc.method, rc.task, rc.target.name, rc.finetune.epochs
-    );
-    let bar = indicatif::ProgressBar::new(rc.finetune.epochs as u64);
-    bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} epoch {pos}/{len} {msg}").unwrap());
-    bar.set_position(done as u64);
-    let mut last = None;
-    while ft.epoch < rc.finetune.epochs {
-        let r = ft.run_epoch(&ctx)?;
-        use std::io::Write;
-        writeln!(metrics, "{}", serde_json::to_string(&r)?)
-            .with_context(|| format!("{}", metrics_path.display()))?;
-        metrics.flush()?;
-        let model = ft.trainer.as_ref().map(|t| &t.model);
-        store::save(
-            &out,
-            &rc.task,
-            &ft.learner,
-            &train,
-            model,
-            &ft.env_buffer,
-            ft.epoch,
-            ft.rng_state(),
-            lift::ft::collect::Collector::finished_returns(&ft.collector),
-        )
-        .with_context(|| format!("--out {}", out.display()))?;
-        bar.set_position(ft.epoch as u64);
-        bar.set_message(format!(
-            "env steps {}, eval return {:.1}, model rows/s {:.0}",
-            r.env_steps, r.eval.mean_return, r.rollout_steps_per_s
-        ));
-        last = Some(r);
+    let run = Run { ctx: &ctx, rc: &rc, out: &out, target, device: &device, train: &train, done };
+    match &rc.bridge {
+        Some(dir) => {
+            let rows = RowDims { obs: dims.0, privileged: dims.1, action: dims.2, wm: env.wm_dim() };
+            let timeout = std::time::Duration::from_secs_f64(rc.bridge_timeout_s.max(0.0));
+            let bridge = Bridge::new(dir, &rc.task, rows, consumed, timeout)
+                .with_context(|| format!("--bridge {}", dir.display()))?;
+            run.drive(bridge, learner, model, resume)
+        }
+        None => {
+            let seed = (rc.finetune.seed as u32 ^ 0x7a9).wrapping_add(done as u32);
+            run.drive(EnvCollector::new(&ctx, env, seed)?, learner, model, resume)
+        }
     }
-    bar.finish();
-    let last = last.expect("at least one epoch ran");
-    println!(
-        "{}",
-        serde_json::json!({ "run": out, "task": rc.task, "method": rc.method, "target": rc.target.name,
+}
+
+/// What every epoch of a run needs, whatever collects its transitions.
+struct Run<'a> {
+    ctx: &'a lift::gpu::GpuContext,
+    rc: &'a FtRunConfig,
+    out: &'a Path,
+    target: PendulumPhysics,
+    device: &'a burn::tensor::Device,
+    train: &'a lift::rl::TrainConfig,
+    done: usize,
+}
+
+impl Run<'_> {
+    fn publish<C: Collector>(&self, ft: &Finetuner<C, PendulumImagine, PendulumEnv>) -> Result<()> {
+        let Some(dir) = &self.rc.bridge else { return Ok(()) };
+        let d = ft.env_buffer.dims;
+        bridge::publish(dir, &self.rc.task, &ft.learner, self.train, ft.epoch as u64, ft.epoch, d)
+            .with_context(|| format!("--bridge {}", dir.display()))
+    }
+
+    fn drive<C: Collector>(
+        &self,
+        collector: C,
+        learner: Learner,
+        model: Option<lift::wm::model::WorldModel>,
+        resume: Option<Resume>,
+    ) -> Result<()> {
+        let (ctx, rc, out, target, done) = (self.ctx, self.rc, self.out, self.target, self.done);
+        let device = self.device;
+        let train = self.train;
+        let eval_env = PendulumEnv::with_physics(&ctx, rc.finetune.eval_envs, &target)?;
+        let mut ft = Finetuner::new(
+            rc.finetune.clone(),
+            rc.method,
+            learner,
+            model,
+            collector,
+            PendulumImagine::new(target),
+            eval_env,
+            200,
+            device,
+            resume,
+        )?;
+        self.publish(&ft)?;
+        let metrics_path = out.join("metrics.jsonl");
+        let mut metrics = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&metrics_path)
+            .with_context(|| format!("{}", metrics_path.display()))?;
+        eprintln!(
+            "finetuning ({:?}) the `{}` policy in target `{}` from epoch {done} to {}",
+            rc.method, rc.task, rc.target.name, rc.finetune.epochs
+        );
+        let bar = indicatif::ProgressBar::new(rc.finetune.epochs as u64);
+        bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} epoch {pos}/{len} {msg}").unwrap());
+        bar.set_position(done as u64);
+        let mut last = None;
+        while ft.epoch < rc.finetune.epochs {
+            let r = ft.run_epoch(ctx)?;
+            use std::io::Write;
+            writeln!(metrics, "{}", serde_json::to_string(&r)?)
+                .with_context(|| format!("{}", metrics_path.display()))?;
+            metrics.flush()?;
+            let model = ft.trainer.as_ref().map(|t| &t.model);
+            store::save(
+                &out,
+                &rc.task,
+                &ft.learner,
+                train,
+                model,
+                &ft.env_buffer,
+                ft.epoch,
+                ft.rng_state(),
+                ft.collector.finished_returns(),
+                ft.collector.consumed(),
+            )
+            .with_context(|| format!("--out {}", out.display()))?;
+            ft.collector.saved()?;
+            self.publish(&ft)?;
+            bar.set_position(ft.epoch as u64);
+            bar.set_message(format!(
+                "env steps {}, eval return {:.1}, model rows/s {:.0}",
+                r.env_steps, r.eval.mean_return, r.rollout_steps_per_s
+            ));
+            last = Some(r);
+        }
+        bar.finish();
+        let last = last.expect("at least one epoch ran");
+        println!(
+            "{}",
+            serde_json::json!({ "run": out, "task": rc.task, "method": rc.method, "target": rc.target.name,
             "epochs": ft.epoch, "env_steps": last.env_steps, "eval": last.eval })
-    );
+        );
+        Ok(())
+    }
+}
+
+/// `lift bridge robot`: play the robot from the simulated target for `--batches` batches.
+pub fn robot(adapter: &str, args: RobotArgs) -> Result<()> {
+    if args.rows == 0 || args.batches == 0 {
+        bail!("--rows and --batches must be >= 1");
+    }
+    let target = PendulumTarget::load(&args.target).context("--target")?;
+    let ctx = context(adapter)?;
+    let device = burn::tensor::Device::flex();
+    let env = PendulumEnv::with_physics(&ctx, 1, &target.pendulum)?;
+    let mut collector = EnvCollector::new(&ctx, env, args.seed)?;
+    let timeout = std::time::Duration::from_secs_f64(args.timeout.max(0.0));
+    let n =
+        bridge::play(&ctx, &args.dir, "pendulum", &mut collector, &device, args.rows, args.batches, timeout)
+            .with_context(|| format!("--dir {}", args.dir.display()))?;
+    println!("{}", serde_json::json!({ "dir": args.dir, "batches": n, "rows": n * args.rows }));
     Ok(())
 }

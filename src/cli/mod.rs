@@ -56,6 +56,16 @@ pub enum Command {
     /// Finetune a pretrained policy in a target with its world model (Algorithm 1) or a
     /// baseline (progress on stderr, metrics.jsonl and a checkpoint per epoch in --out).
     Finetune(finetune::FinetuneArgs),
+    /// The robot side of `lift finetune --bridge`, played by a simulated target.
+    #[command(subcommand)]
+    Bridge(BridgeCommand),
+}
+
+#[derive(Subcommand, Debug)]
+pub enum BridgeCommand {
+    /// Act with each published policy in the simulated target and drop the transitions into
+    /// the bridge's inbox, batch by batch.
+    Robot(finetune::RobotArgs),
 }
 
 /// Write `body` to `path` atomically (temporary file + rename): an interrupted run never
@@ -82,5 +92,6 @@ pub fn run() -> Result<()> {
         Command::Sim(cmd) => sim::run(&cli.adapter, cmd),
         Command::Wm(cmd) => wm::run(&cli.adapter, cmd),
         Command::Finetune(args) => finetune::run(&cli.adapter, args),
+        Command::Bridge(BridgeCommand::Robot(args)) => finetune::robot(&cli.adapter, args),
     }
 }

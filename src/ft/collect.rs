@@ -11,7 +11,7 @@ use super::buffer::{RealRow, RowDims};
 /// Where real transitions come from (the target env; an external robot later).
 pub trait Collector {
     fn dims(&self) -> RowDims;
-    /// `steps` transitions acted on by `learner`.
+    /// At least `steps` transitions (exactly `steps` from an env) acted on by `learner`.
     fn collect(
         &mut self,
         ctx: &GpuContext,
@@ -21,6 +21,14 @@ pub trait Collector {
     ) -> Result<Vec<RealRow>, FtError>;
     /// Returns of the episodes finished so far (oldest first).
     fn finished_returns(&self) -> &[f64];
+    /// Sources of the rows collected so far that a checkpoint records (the bridge's batches).
+    fn consumed(&self) -> &[String] {
+        &[]
+    }
+    /// Called once a checkpoint holds every collected row (the bridge archives its batches).
+    fn saved(&mut self) -> Result<(), FtError> {
+        Ok(())
+    }
 }
 
 /// One env of a `BatchEnv` task.

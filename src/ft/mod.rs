@@ -6,6 +6,7 @@
 //! - `config`: every number of the loop (`FinetuneConfig`, the paper's by default) and the
 //!   methods (`Method`);
 //! - `buffer`: the env buffer of real transitions (host, FIFO);
+//! - `bridge`: the data bridge to a robot (batches in, policies out, through a directory);
 //! - `collect`: deterministic (or, for the SAC baseline, stochastic) collection in one target
 //!   env, reset when done;
 //! - `rollout`: imagination rollouts of the world model with the stochastic actor, rewards and
@@ -16,6 +17,7 @@
 //!   targets that change its mass, length and joint friction.
 
 pub mod bench;
+pub mod bridge;
 pub mod buffer;
 pub mod collect;
 pub mod config;

@@ -38,6 +38,9 @@ pub struct StoreState {
     /// The policy's training config (with the finetuning SAC settings).
     pub train: TrainConfig,
     pub has_model: bool,
+    /// Bridge batches whose rows are in this checkpoint's env buffer (`ft::bridge`).
+    #[serde(default)]
+    pub bridge_consumed: Vec<String>,
 }
 
 fn bad(path: &Path, what: impl std::fmt::Display) -> FtError {
@@ -69,6 +72,52 @@ fn widths(d: RowDims) -> [usize; 10] {
     [d.obs, d.privileged, d.wm, d.action, 1, d.obs, d.privileged, d.wm, 1, 1]
 }
 
+/// Write `rows` as one float32 `.npy` per field (`FIELDS`) into `dir` (which exists).
+pub fn write_rows(dir: &Path, rows: &[&RealRow], d: RowDims) -> Result<(), FtError> {
+    let n = rows.len();
+    let cols: [Vec<f32>; 10] = [
+        rows.iter().flat_map(|r| r.obs.iter().copied()).collect(),
+        rows.iter().flat_map(|r| r.privileged.iter().copied()).collect(),
+        rows.iter().flat_map(|r| r.wm.iter().copied()).collect(),
+        rows.iter().flat_map(|r| r.action.iter().copied()).collect(),
+        rows.iter().map(|r| r.reward).collect(),
+        rows.iter().flat_map(|r| r.next_obs.iter().copied()).collect(),
+        rows.iter().flat_map(|r| r.next_privileged.iter().copied()).collect(),
+        rows.iter().flat_map(|r| r.next_wm.iter().copied()).collect(),
+        rows.iter().map(|r| r.terminated as u8 as f32).collect(),
+        rows.iter().map(|r| r.truncated as u8 as f32).collect(),
+    ];
+    for ((name, w), data) in FIELDS.iter().zip(widths(d)).zip(&cols) {
+        let path = dir.join(format!("{name}.npy"));
+        std::fs::write(&path, npy_bytes(n, w, data)).map_err(io(&path))?;
+    }
+    Ok(())
+}
+
+/// Read `n` rows of sizes `d` written by `write_rows` from `dir`; errors name the file.
+pub fn read_rows(dir: &Path, n: usize, d: RowDims) -> Result<Vec<RealRow>, FtError> {
+    let mut cols = Vec::with_capacity(FIELDS.len());
+    for (name, w) in FIELDS.iter().zip(widths(d)) {
+        cols.push(read_npy(&dir.join(format!("{name}.npy")), n, w)?);
+    }
+    let w = widths(d);
+    let slice = |k: usize, r: usize| cols[k][r * w[k]..(r + 1) * w[k]].to_vec();
+    Ok((0..n)
+        .map(|r| RealRow {
+            obs: slice(0, r),
+            privileged: slice(1, r),
+            wm: slice(2, r),
+            action: slice(3, r),
+            reward: cols[4][r],
+            next_obs: slice(5, r),
+            next_privileged: slice(6, r),
+            next_wm: slice(7, r),
+            terminated: cols[8][r] != 0.0,
+            truncated: cols[9][r] != 0.0,
+        })
+        .collect())
+}
+
 /// Save everything of an epoch's end under `run/checkpoint/`.
 #[allow(clippy::too_many_arguments)]
 pub fn save(
@@ -81,6 +130,7 @@ pub fn save(
     epochs_done: usize,
     rng_state: u64,
     collect_returns: &[f64],
+    bridge_consumed: &[String],
 ) -> Result<(), FtError> {
     let tmp = run.join("checkpoint.tmp");
     if tmp.exists() {
@@ -97,22 +147,7 @@ pub fn save(
     }
     let n = buffer.len();
     let rows: Vec<&RealRow> = buffer.rows().collect();
-    let cols: [Vec<f32>; 10] = [
-        rows.iter().flat_map(|r| r.obs.iter().copied()).collect(),
-        rows.iter().flat_map(|r| r.privileged.iter().copied()).collect(),
-        rows.iter().flat_map(|r| r.wm.iter().copied()).collect(),
-        rows.iter().flat_map(|r| r.action.iter().copied()).collect(),
-        rows.iter().map(|r| r.reward).collect(),
-        rows.iter().flat_map(|r| r.next_obs.iter().copied()).collect(),
-        rows.iter().flat_map(|r| r.next_privileged.iter().copied()).collect(),
-        rows.iter().flat_map(|r| r.next_wm.iter().copied()).collect(),
-        rows.iter().map(|r| r.terminated as u8 as f32).collect(),
-        rows.iter().map(|r| r.truncated as u8 as f32).collect(),
-    ];
-    for ((name, w), data) in FIELDS.iter().zip(widths(d)).zip(&cols) {
-        let path = tmp.join("env_buffer").join(format!("{name}.npy"));
-        std::fs::write(&path, npy_bytes(n, w, data)).map_err(io(&path))?;
-    }
+    write_rows(&tmp.join("env_buffer"), &rows, d)?;
     let state = StoreState {
         format: FORMAT.into(),
         task: task.into(),
@@ -126,6 +161,7 @@ pub fn save(
         collect_returns: collect_returns.to_vec(),
         train,
         has_model: model.is_some(),
+        bridge_consumed: bridge_consumed.to_vec(),
     };
     let path = tmp.join("state.json");
     let text = serde_json::to_string_pretty(&state).map_err(|e| bad(&path, e))?;
@@ -167,26 +203,8 @@ pub fn load(run: &Path, known: Option<KnownModel>, device: &Device) -> Result<Re
         None
     };
     let n = st.buffer_rows;
-    let mut cols = Vec::with_capacity(FIELDS.len());
-    for (name, w) in FIELDS.iter().zip(widths(d)) {
-        cols.push(read_npy(&dir.join("env_buffer").join(format!("{name}.npy")), n, w)?);
-    }
     let mut buffer = EnvBuffer::new(d, st.buffer_capacity.max(n));
-    let w = widths(d);
-    let slice = |k: usize, r: usize| cols[k][r * w[k]..(r + 1) * w[k]].to_vec();
-    for r in 0..n {
-        let row = RealRow {
-            obs: slice(0, r),
-            privileged: slice(1, r),
-            wm: slice(2, r),
-            action: slice(3, r),
-            reward: cols[4][r],
-            next_obs: slice(5, r),
-            next_privileged: slice(6, r),
-            next_wm: slice(7, r),
-            terminated: cols[8][r] != 0.0,
-            truncated: cols[9][r] != 0.0,
-        };
+    for (r, row) in read_rows(&dir.join("env_buffer"), n, d)?.into_iter().enumerate() {
         if !buffer.push(row) {
             return Err(bad(&dir.join("env_buffer"), format!("row {r} holds a non-finite value")));
         }

@@ -221,3 +221,76 @@ fn bad_finetune_inputs_are_one_line_errors_naming_the_culprit() {
         assert!(!dir.join(o).join("config.json").exists(), "{o}: a refused run wrote its config");
     }
 }
+
+/// The bridge: a separate process plays the robot from the simulated target (it acts with the
+/// policy lift publishes and drops batches into the inbox); `lift finetune --bridge` trains on
+/// them. An empty bridge times out, and a corrupt batch is refused, each with one line naming
+/// the directory or file.
+#[test]
+fn finetune_through_the_bridge_with_a_process_playing_the_robot() {
+    if crate::gpu!().is_none() {
+        return;
+    }
+    let dir = scratch("ft_cli", "bridge");
+    let (policy, wm) = sources(&dir);
+    let cfg = dir.join("ft.toml");
+    std::fs::write(&cfg, FT_CONFIG).unwrap();
+    let bridge = dir.join("bridge");
+    let robot = lift()
+        .args([
+            "bridge",
+            "robot",
+            "--target",
+            "pendulum-damped",
+            "--rows",
+            "100",
+            "--batches",
+            "6",
+            "--timeout",
+            "120",
+        ])
+        .arg("--dir")
+        .arg(&bridge)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let out = dir.join("run");
+    let mut c = finetune(&policy, &wm, &out, &cfg, "2");
+    c.arg("--bridge").arg(&bridge);
+    run_ok(&mut c);
+    let played = robot.wait_with_output().unwrap();
+    assert!(played.status.success(), "robot: {}", String::from_utf8_lossy(&played.stderr));
+    let m = metrics(&out);
+    assert_eq!((m[0]["env_steps"].as_u64(), m[1]["env_steps"].as_u64()), (Some(400), Some(600)));
+    assert_eq!(state(&out)["pushed"], 600);
+    let names = |sub: &str| -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(bridge.join(sub))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .filter(|n| !n.starts_with('.'))
+            .collect();
+        v.sort();
+        v
+    };
+    assert_eq!(names("used").len(), 6, "{:?}", names("used"));
+    assert!(names("inbox").is_empty(), "{:?}", names("inbox"));
+    let p: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(bridge.join("policy.json")).unwrap()).unwrap();
+    assert_eq!((p["version"].as_u64(), p["epoch"].as_u64()), (Some(2), Some(2)));
+    assert!(bridge.join("policy/000002/checkpoint/actor.bpk").exists());
+    // An empty bridge: nothing arrives.
+    let empty = dir.join("empty");
+    let mut c = finetune(&policy, &wm, &dir.join("o_empty"), &cfg, "1");
+    c.arg("--bridge").arg(&empty).args(["--bridge-timeout", "1"]);
+    let (ok, _, err) = run(&mut c);
+    assert!(!ok && err.contains("inbox") && err.contains("0 of 200 transitions"), "{err}");
+    // A corrupt batch.
+    let bad = dir.join("bad");
+    std::fs::create_dir_all(bad.join("inbox/batch_000000")).unwrap();
+    std::fs::write(bad.join("inbox/batch_000000/batch.json"), "{ not json").unwrap();
+    let mut c = finetune(&policy, &wm, &dir.join("o_bad"), &cfg, "1");
+    c.arg("--bridge").arg(&bad).args(["--bridge-timeout", "5"]);
+    let (ok, _, err) = run(&mut c);
+    assert!(!ok && err.contains("batch_000000/batch.json") && err.contains("not a batch record"), "{err}");
+}

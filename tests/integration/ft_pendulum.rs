@@ -179,7 +179,6 @@ fn rollouts_chain_reset_when_done_and_score_with_the_kernel_reward() {
 }
 
 fn check_rollout(ctx: &lift::gpu::GpuContext, dev: Device) {
-    use lift::ft::Imagine;
     let cfg = lift::rl::check::PendulumRun::default().train.sac;
     let learner = lift::rl::Learner::new(cfg, (3, 3, 1), &dev, false);
     let model = lift::ft::pendulum::fresh_model(&dev, &check_wm_config()).unwrap().valid_on(&dev);
