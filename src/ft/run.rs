@@ -236,8 +236,10 @@ impl<C: Collector, I: Imagine, E: BatchEnv> Finetuner<C, I, E> {
             if kept == 0 {
                 continue;
             }
-            // The rows just pushed are the last `kept` of the buffer.
+            // The rows just pushed are the last `kept` of the buffer (all of it if they
+            // outnumber its capacity).
             let n = self.env_buffer.len();
+            let kept = kept.min(n);
             let idx: Vec<usize> = (n - kept..n).collect();
             let batch = self.env_buffer.batch(&idx, &self.learner.sac.device);
             if self.learner.normalize {
