@@ -254,15 +254,9 @@ pub fn run(adapter: &str, args: FinetuneArgs) -> Result<()> {
         (r.learner, r.model, Some(resume), r.state.train)
     } else {
         let policy = rc.policy.as_ref().context("config.json: no policy")?;
-        let (_, st) = policy_task(policy)?;
-        let learner = if rc.method == Method::Ssrl {
-            Learner::new(st.config.sac.clone(), dims, &device, st.config.normalize)
-        } else {
-            checkpoint::load(policy, dims, &device)
-                .with_context(|| format!("--policy {}", policy.display()))?
-                .0
-        };
-        (learner, start_model(&rc, &known, &device)?, None, st.config)
+        let (learner, train) = lift::ft::pendulum::start_learner(rc.method, policy, dims, &device)
+            .with_context(|| format!("--policy {}", policy.display()))?;
+        (learner, start_model(&rc, &known, &device)?, None, train)
     };
     if !resumed {
         // Everything loaded: only now does the run directory appear.

@@ -155,7 +155,7 @@ impl Plant {
     pub fn dims(&self) -> WmDims {
         match self {
             Self::Robot(s) => WmDims { state: s.state_dim(), action: s.action_dim(), force: s.force_dim() },
-            Self::Pendulum(_) => WmDims { state: PendulumKnown::STATE, action: 1, force: 1 },
+            Self::Pendulum(_) => PendulumKnown::dims(),
         }
     }
 

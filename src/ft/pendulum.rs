@@ -17,7 +17,7 @@ use crate::rl::{Learner, TrainConfig, TransitionLog, checkpoint, log_fields, tra
 use crate::robot::RobotModel;
 use crate::wm::KnownModel;
 use crate::wm::data::open_log;
-use crate::wm::model::{ModelKind, WmConfig, WmDims, WorldModel};
+use crate::wm::model::{ModelKind, WmConfig, WorldModel};
 use crate::wm::pendulum::PendulumKnown;
 use crate::wm::train::{Trainer, WmData, fit_scaling};
 
@@ -201,7 +201,7 @@ pub fn pretrain_policy(
 /// Pretraining the world model on the source log of `pretrain_policy` (`dir/log`).
 pub fn pretrain_model(device: &Device, config: &WmConfig, dir: &Path) -> Result<WorldModel, FtError> {
     let known = KnownModel::from(known_physics(&PendulumPhysics::default())?);
-    let dims = WmDims { state: PendulumKnown::STATE, action: 1, force: 1 };
+    let dims = PendulumKnown::dims();
     let log = open_log(&dir.join("log"), "pendulum", dims.state, dims.action)?;
     let data = WmData::new(vec![log], usize::MAX)?;
     let spec = (config.model == ModelKind::Physics).then_some(known);
@@ -214,7 +214,7 @@ pub fn pretrain_model(device: &Device, config: &WmConfig, dir: &Path) -> Result<
 
 /// A fresh world model (SSRL, `--wm none`): random weights, statistics of the first fit.
 pub fn fresh_model(device: &Device, config: &WmConfig) -> Result<WorldModel, FtError> {
-    let dims = WmDims { state: PendulumKnown::STATE, action: 1, force: 1 };
+    let dims = PendulumKnown::dims();
     let spec = (config.model == ModelKind::Physics)
         .then(|| known_physics(&PendulumPhysics::default()).map(KnownModel::from))
         .transpose()?;
@@ -226,6 +226,23 @@ pub fn fresh_model(device: &Device, config: &WmConfig) -> Result<WorldModel, FtE
         output_std: vec![1.0; out],
     };
     Ok(WorldModel::new(config.clone(), dims, scaling, spec, device)?)
+}
+
+/// The learner a finetuning run starts from, and the pretraining run's training config: the
+/// checkpoint of `policy_dir`, or for SSRL fresh networks of its sizes and settings.
+pub fn start_learner(
+    method: Method,
+    policy_dir: &Path,
+    dims: (usize, usize, usize),
+    device: &Device,
+) -> Result<(Learner, TrainConfig), FtError> {
+    let st = checkpoint::read_state(policy_dir).map_err(crate::rl::RlError::from)?;
+    let learner = if method == Method::Ssrl {
+        Learner::new(st.config.sac.clone(), dims, device, st.config.normalize)
+    } else {
+        checkpoint::load(policy_dir, dims, device).map_err(crate::rl::RlError::from)?.0
+    };
+    Ok((learner, st.config))
 }
 
 /// Finetune in `target` with `method` for `config.epochs` epochs: the policy of
@@ -242,13 +259,7 @@ pub fn finetune(
     mut on_epoch: impl FnMut(&EpochReport) -> bool,
 ) -> Result<(crate::rl::EvalReport, Vec<EpochReport>), FtError> {
     let env = PendulumEnv::with_physics(ctx, 1, target)?;
-    let learner = if method == Method::Ssrl {
-        let st = checkpoint::read_state(policy_dir).map_err(crate::rl::RlError::from)?;
-        let c: TrainConfig = st.config;
-        Learner::new(c.sac, env.dims(), device, c.normalize)
-    } else {
-        checkpoint::load(policy_dir, env.dims(), device).map_err(crate::rl::RlError::from)?.0
-    };
+    let (learner, _) = start_learner(method, policy_dir, env.dims(), device)?;
     let collector = EnvCollector::new(ctx, env, config.seed as u32 ^ 0x7a9)?;
     let eval_env = PendulumEnv::with_physics(ctx, config.eval_envs, target)?;
     let mut ft = Finetuner::new(

@@ -36,7 +36,7 @@ impl KnownModel {
             Self::Robot(s) => {
                 WmDims { state: s.0.state_dim(), action: s.0.action_dim(), force: s.0.force_dim() }
             }
-            Self::Pendulum(_) => WmDims { state: PendulumKnown::STATE, action: 1, force: 1 },
+            Self::Pendulum(_) => PendulumKnown::dims(),
         }
     }
 
