@@ -38,5 +38,6 @@ pub fn kernels() -> Vec<KernelInfo> {
     k.extend(envs::joystick::JoystickKernels::infos());
     k.push(envs::pendulum::PendulumEnv::info());
     k.extend(wm::gpu::WmGpu::infos());
+    k.push(ft::judge::Judge::info());
     k
 }

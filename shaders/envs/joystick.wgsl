@@ -11,7 +11,10 @@
 //              finished envs (domain randomization, command, gait, state). Row `cur` is the
 //              observation to act on (the reached state's, or the reset one for a finished
 //              episode); row `final` holds a finished episode's last observation (written only
-//              for finished envs). With FLAG_FORCE_RESET every env is reset.
+//              for finished envs). With FLAG_FORCE_RESET every env is reset. With FLAG_JUDGE
+//              (imagination, src/envs/judge.rs) post_step scores the state the buffers hold
+//              as reached from the task state, writes its observation to `cur` and never
+//              truncates or resets.
 // Bindings (group 0):
 //   0 tp        uniform TaskParams
 //   1 bodies    storage read  array<BodyParams>   the sim model
@@ -102,6 +105,7 @@ fn post_step(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     stream = 0u;
     let noisy = (TASK_FLAGS & FLAG_NOISE) != 0u;
+    let judging = (tp.flags & FLAG_JUDGE) != 0u;
     // One loop with a single call site of each large routine keeps the compiled kernel small:
     // phase 0 scores the reached state; phase 2 resets, phase 1 observes the reset state.
     var phase = 0u;
@@ -138,7 +142,7 @@ fn post_step(@builtin(global_invocation_id) gid: vec3<u32>) {
             let term = terminated(s);
             let reward = score(s, term, air0, air);
             step = tget_u(T_STEP) + 1u;
-            let trunc = !term && step >= tp.episode_length;
+            let trunc = !term && step >= tp.episode_length && !judging;
             done = term || trunc;
             rdone[env_id * 3u] = finite_or_zero(reward);
             rdone[env_id * 3u + 1u] = select(0.0, 1.0, term);
@@ -150,7 +154,7 @@ fn post_step(@builtin(global_invocation_id) gid: vec3<u32>) {
                     tset(T_LAST_ACT + k, action(k));
                 }
             }
-            obs_target = select(1u, 0u, done);
+            obs_target = select(1u, 0u, done && !judging);
         } else {
             obs_target = 1u;
         }
@@ -183,7 +187,7 @@ fn post_step(@builtin(global_invocation_id) gid: vec3<u32>) {
                 }
             }
         }
-        if (done) {
+        if (done && !judging) {
             phase = 2u;
             continue;
         }

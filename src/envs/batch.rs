@@ -137,7 +137,7 @@ pub trait BatchEnv {
 }
 
 /// Split rows of `row` values into columns [a, b) for each env.
-pub(super) fn columns(rows: &[f32], row: usize, a: usize, b: usize) -> Vec<f32> {
+pub fn columns(rows: &[f32], row: usize, a: usize, b: usize) -> Vec<f32> {
     rows.chunks(row).flat_map(|r| r[a..b].iter().copied()).collect()
 }
 

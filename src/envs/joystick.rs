@@ -242,6 +242,8 @@ pub const FLAG_DR: u32 = 4;
 pub const FLAG_STRICT: u32 = 8;
 pub const FLAG_FIXED_COMMAND: u32 = 16;
 pub const FLAG_FORCE_RESET: u32 = 32;
+/// Runtime flag of an imagination env (`envs::judge`): score what the buffers hold, no reset.
+pub const FLAG_JUDGE: u32 = 64;
 
 pub const FRAME_IMU: u32 = 0;
 pub const FRAME_LEFT_FOOT: u32 = 1;

@@ -12,12 +12,13 @@ pub mod task;
 mod vec_env;
 mod vec_env_batch;
 
-pub use batch::{BatchEnv, StepRows, StepTensors, host_tensor};
+pub use batch::{BatchEnv, StepRows, StepTensors, columns, host_tensor};
 pub use task::{
     CommandMode, GeomShape, PLAYGROUND_TERMS, PlaygroundConfig, REWARD_TERMS, SensorGeom, TASKS, TaskConfig,
     Termination, TerrainKind, Variant,
 };
 pub use vec_env::{EnvStep, VecEnv};
+pub use vec_env_batch::on_sim_device;
 
 /// Errors of task setup and use; each names the task, field, file or flag at fault.
 #[derive(Debug, thiserror::Error)]

@@ -217,6 +217,22 @@ impl VecEnv {
         self.submit_one(ctx, |k, pass| k.encode_post(pass));
     }
 
+    /// Record the task's post-step alone (what `observe` submits).
+    pub fn encode_observe(&self, pass: &mut wgpu::ComputePass<'_>) {
+        self.kernels.encode_post(pass);
+    }
+
+    /// Set or clear a runtime flag of the task kernel (`joystick::FLAG_*` bits of
+    /// `TaskParams::flags`, e.g. `FLAG_JUDGE` for an imagination env).
+    pub fn set_runtime_flag(&mut self, ctx: &GpuContext, flag: u32, on: bool) {
+        if on {
+            self.params.flags |= flag;
+        } else {
+            self.params.flags &= !flag;
+        }
+        ctx.queue.write_buffer(&self.params_buf, 0, bytemuck::bytes_of(&self.params));
+    }
+
     /// Run the task's pre-step alone: PD targets from `self.actions`, pushes that are due.
     pub fn apply_actions(&self, ctx: &GpuContext) {
         self.submit_one(ctx, |k, pass| k.encode_pre(pass));

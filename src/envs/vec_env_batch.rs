@@ -171,7 +171,7 @@ impl BatchEnv for VecEnv {
 
 /// Is `dev` a cubecl (wgpu) device, i.e. the simulator's own (the only wgpu device lift
 /// creates for burn is the one it shares, `GpuContext::burn_device`)?
-fn on_sim_device(dev: &Device) -> bool {
+pub fn on_sim_device(dev: &Device) -> bool {
     with_tensor_buffer(&Tensor::<2>::zeros([1, 1], dev), |_| ()).is_ok()
 }
 

@@ -21,6 +21,7 @@ pub mod bridge;
 pub mod buffer;
 pub mod collect;
 pub mod config;
+pub mod judge;
 pub mod pendulum;
 pub mod rollout;
 pub mod run;

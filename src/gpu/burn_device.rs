@@ -125,13 +125,27 @@ pub fn with_tensor_buffer<const D: usize, R>(
     tensor: &Tensor<D>,
     f: impl FnOnce(wgpu::BufferBinding<'_>) -> R,
 ) -> Result<R, GpuError> {
+    with_tensor_buffers(&[tensor], |b| f(b[0].clone()))
+}
+
+/// `with_tensor_buffer` of several tensors at once: `f` gets each one's buffer range, in order,
+/// after one flush of burn's queue.
+pub fn with_tensor_buffers<const D: usize, R>(
+    tensors: &[&Tensor<D>],
+    f: impl FnOnce(&[wgpu::BufferBinding<'_>]) -> R,
+) -> Result<R, GpuError> {
     use burn::backend::Cube;
-    let cube = tensor
-        .clone()
-        .without_autodiff()
-        .try_into_primitive::<Cube>()
-        .map_err(|_| GpuError::Burn("tensor is not on a cubecl (wgpu) device".into()))?;
-    with_cube_buffers(&[&cube], |b| f(b[0].clone()))
+    let cubes = tensors
+        .iter()
+        .map(|t| {
+            (*t).clone()
+                .without_autodiff()
+                .try_into_primitive::<Cube>()
+                .map_err(|_| GpuError::Burn("tensor is not on a cubecl (wgpu) device".into()))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let refs: Vec<_> = cubes.iter().collect();
+    with_cube_buffers(&refs, f)
 }
 
 /// `with_tensor_buffer` for burn's wgpu tensor primitives (as a backend extension receives

@@ -10,6 +10,8 @@ pub mod layout;
 pub mod shader;
 
 pub use buffer::{GpuBuffer, uniform_buffer};
-pub use burn_device::{TrainBackend, TrainBackendChoice, with_cube_buffers, with_tensor_buffer};
+pub use burn_device::{
+    TrainBackend, TrainBackendChoice, with_cube_buffers, with_tensor_buffer, with_tensor_buffers,
+};
 pub use context::{AdapterChoice, AdapterSummary, GpuContext, GpuError};
 pub use kernel::{Binding, ComputeKernel, validate_wgsl, workgroups_for};

@@ -67,11 +67,20 @@ fn generated_wm(path: &str) -> String {
     )
 }
 
+/// The imagination loader's generated body, for t1-lowdim-sim-finetune.
+fn generated_judge() -> String {
+    let config = lift::envs::TaskConfig::preset("t1-lowdim-sim-finetune").unwrap();
+    let model = lift::robot::RobotModel::load(&config.robot).unwrap();
+    let step = lift::wm::RowStep::new(&config, &model, &lift::envs::VecEnv::default_sim(&config)).unwrap();
+    lift::ft::judge::Judge::load_body(&step)
+}
+
 fn compose_from_disk_for(path: &str, task: &str) -> String {
     let root = shader_root();
     let (include, sizes) = generated_task_include(task);
     compose_with(path, &|p| match p {
         WmGpu::GENERATED => Some(generated_wm(path)),
+        lift::ft::judge::Judge::GENERATED => Some(generated_judge()),
         StepPhysics::GENERATED => Some(generated_step()),
         JoystickKernels::GENERATED => Some(include.clone()),
         "sim/model_sizes.wgsl" if path == JoystickKernels::SHADER => Some(sizes.clone()),
@@ -157,7 +166,10 @@ fn includes(path: &str, out: &mut Vec<String>) {
     for line in text.lines() {
         if let Some(inc) = line.trim().strip_prefix("//!include ") {
             let inc = inc.trim().to_string();
-            if inc == StepPhysics::GENERATED || inc == WmGpu::GENERATED {
+            if inc == StepPhysics::GENERATED
+                || inc == WmGpu::GENERATED
+                || inc == lift::ft::judge::Judge::GENERATED
+            {
                 continue;
             }
             if inc == JoystickKernels::GENERATED {

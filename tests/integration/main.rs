@@ -8,6 +8,7 @@ mod env_layout;
 mod env_playground;
 mod env_tasks;
 mod ft_cli;
+mod ft_judge;
 mod ft_pendulum;
 mod layout;
 mod quat_kernel;

@@ -16,4 +16,4 @@ mod wm;
 pub use kinematics::kinematics_wgsl;
 pub use step::{StepOptions, step_env_wgsl, step_env_wgsl_with};
 pub use topology::{Kind, Topology};
-pub use wm::{WmKernelSpec, WmPass, wm_step_wgsl};
+pub use wm::{LoadSlots, WmKernelSpec, WmPass, wm_load_wgsl, wm_step_wgsl};

@@ -1,0 +1,134 @@
+//! Imagined transitions are judged by the task kernel's own code (`ft::judge::Judge`): for
+//! transitions the simulator made, the imagination env's reward, termination and observation
+//! rows of the reached state equal the env's own, from the world-model rows alone (on the host
+//! path and on burn's flex and wgpu tensors); and a task whose reward needs the simulator's
+//! torques is refused.
+
+use burn::tensor::{Device, Tensor, TensorData};
+use lift::envs::{TaskConfig, VecEnv};
+use lift::ft::judge::{Judge, JudgedRows};
+use lift::robot::RobotModel;
+use lift::wm::RowStep;
+
+use crate::support::Rng;
+
+const N: usize = 48;
+
+/// Transitions the simulator made: (start wm rows, actions, reached wm rows, the env's own
+/// reached actor / privileged rows, rewards, terminations), `steps` control steps of random
+/// actions from `seed`'s reset.
+struct Made {
+    state: Vec<f32>,
+    action: Vec<f32>,
+    next: Vec<f32>,
+    want: JudgedRows,
+}
+
+fn made(ctx: &lift::gpu::GpuContext, config: &TaskConfig, steps: usize, seed: u32) -> Vec<Made> {
+    let mut env = VecEnv::new(ctx, config.clone(), N).unwrap();
+    env.reset(ctx, seed).unwrap();
+    let nu = env.nu();
+    let mut rng = Rng::new(seed as u64);
+    let mut out = Vec::new();
+    for _ in 0..steps {
+        let before = env.read(ctx).unwrap();
+        // Actions wide enough to make some envs fall (strict termination) within the steps.
+        let action: Vec<f32> = (0..N * nu).map(|_| rng.uniform(-1.2, 1.2) as f32).collect();
+        env.write_actions(ctx, &action).unwrap();
+        env.step(ctx, 1);
+        let after = env.read(ctx).unwrap();
+        let cat = |f: &dyn Fn(&lift::envs::EnvStep) -> Vec<f32>, rows: &[lift::envs::EnvStep]| {
+            rows.iter().flat_map(f).collect::<Vec<f32>>()
+        };
+        out.push(Made {
+            state: cat(&|e| e.wm_state.clone(), &before),
+            action,
+            next: cat(&|e| e.next_wm_state.clone(), &after),
+            want: JudgedRows {
+                obs: cat(&|e| e.next_obs.clone(), &after),
+                privileged: cat(&|e| e.next_privileged.clone(), &after),
+                wm: cat(&|e| e.next_wm_state.clone(), &after),
+                reward: after.iter().map(|e| e.reward).collect(),
+                terminated: after.iter().map(|e| e.terminated as u8 as f32).collect(),
+            },
+        });
+    }
+    out
+}
+
+fn max_abs(a: &[f32], b: &[f32]) -> f32 {
+    assert_eq!(a.len(), b.len());
+    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max)
+}
+
+fn judge_for(ctx: &lift::gpu::GpuContext, config: &TaskConfig) -> Judge {
+    let model = RobotModel::load(&config.robot).unwrap();
+    let sim = VecEnv::default_sim(config);
+    let step = RowStep::new(config, &model, &sim).unwrap();
+    Judge::new(ctx, config.clone(), sim, &step, N).unwrap()
+}
+
+fn check(got: &JudgedRows, want: &JudgedRows, what: &str) {
+    // The rows go through the normalized f32 world-model row and back (decode, re-encode).
+    let e_obs = max_abs(&got.obs, &want.obs);
+    let e_priv = max_abs(&got.privileged, &want.privileged);
+    let e_rew = max_abs(&got.reward, &want.reward);
+    assert!(e_obs < 2e-5, "{what}: actor rows differ by {e_obs}");
+    assert!(e_priv < 2e-5, "{what}: privileged rows differ by {e_priv}");
+    assert!(e_rew < 1e-5, "{what}: rewards differ by {e_rew}");
+    assert_eq!(got.terminated, want.terminated, "{what}: terminations");
+}
+
+#[test]
+fn imagined_transitions_get_the_task_kernels_reward_termination_and_rows() {
+    let Some(ctx) = crate::gpu!() else { return };
+    let config = TaskConfig::preset("t1-lowdim-sim-finetune").unwrap();
+    let mut judge = judge_for(ctx, &config);
+    let (mut terminated, mut rewarded) = (0.0, 0.0);
+    for (t, m) in made(ctx, &config, 12, 7).iter().enumerate() {
+        let got = judge.judge_rows(ctx, &m.state, &m.action, &m.next).unwrap();
+        check(&got, &m.want, &format!("step {t}"));
+        let e_wm = max_abs(&got.wm, &m.want.wm);
+        assert!(e_wm < 2e-5, "step {t}: world-model rows differ by {e_wm}");
+        terminated += m.want.terminated.iter().sum::<f32>();
+        rewarded += m.want.reward.iter().sum::<f32>();
+    }
+    // The check covered both kinds of transition and non-trivial rewards.
+    assert!(terminated > 0.0, "no transition terminated: the check saw no fall");
+    assert!(rewarded > 0.0);
+}
+
+#[test]
+fn the_judge_takes_flex_and_wgpu_tensors() {
+    let Some(ctx) = crate::gpu!() else { return };
+    let config = TaskConfig::preset("t1-lowdim-sim-finetune").unwrap();
+    let mut judge = judge_for(ctx, &config);
+    let m = &made(ctx, &config, 3, 11)[2];
+    let nu = m.action.len() / N;
+    let dim = m.state.len() / N;
+    for dev in [Device::flex(), ctx.burn_device().unwrap()] {
+        let t = |v: &[f32], w: usize| Tensor::<2>::from_data(TensorData::new(v.to_vec(), [N, w]), &dev);
+        let j = judge.judge(ctx, &t(&m.state, dim), &t(&m.action, nu), &t(&m.next, dim)).unwrap();
+        let v = |x: Tensor<2>| x.into_data().convert::<f32>().try_to_vec::<f32>().unwrap();
+        let got = JudgedRows {
+            obs: v(j.obs),
+            privileged: v(j.privileged),
+            wm: m.want.wm.clone(),
+            reward: v(j.reward),
+            terminated: v(j.terminated),
+        };
+        check(&got, &m.want, &format!("{dev:?}"));
+    }
+}
+
+#[test]
+fn a_reward_that_needs_the_simulators_torques_is_refused() {
+    let Some(ctx) = crate::gpu!() else { return };
+    let mut config = TaskConfig::preset("t1-lowdim-sim-finetune").unwrap();
+    config.scales.insert("torques".into(), -1e-5);
+    let model = RobotModel::load(&config.robot).unwrap();
+    let sim = VecEnv::default_sim(&config);
+    let step = RowStep::new(&config, &model, &sim).unwrap();
+    let err = Judge::new(ctx, config, sim, &step, 4).err().expect("refused").to_string();
+    assert!(err.contains("torques") && err.contains("t1-lowdim-sim-finetune"), "{err}");
+}
