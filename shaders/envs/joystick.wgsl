@@ -5,7 +5,8 @@
 //   T1LowDimJoystick     obs_lowdim.wgsl      + reward_lowdim.wgsl
 //   T1LowDimSimFinetune  obs_normalized.wgsl  + reward_lowdim.wgsl
 //   T1Joystick, G1Joystick obs_playground.wgsl + reward_playground.wgsl
-//   pre_step:  actions -> PD targets (default pose + scale * clamp(a, -1, 1)), pushes.
+//   pre_step:  actions -> PD targets (default pose + scale * clamp(a, -1, 1), clipped to the
+//              joint range with FLAG_CLIP_TARGET), pushes.
 //   post_step: sensors from the generated forward kinematics, the reward terms, termination
 //              and truncation, the observation of the reached state, then auto-reset of
 //              finished envs (domain randomization, command, gait, state). Row `cur` is the
@@ -81,7 +82,11 @@ fn pre_step(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let n = tp.num_envs;
     for (var k = 0u; k < NU; k++) {
-        ctrl[k * n + env_id] = joints[k].default_q + joints[k].action_scale * action(k);
+        var goal = joints[k].default_q + joints[k].action_scale * action(k);
+        if ((TASK_FLAGS & FLAG_CLIP_TARGET) != 0u) {
+            goal = clamp(goal, joints[k].lower, joints[k].upper);
+        }
+        ctrl[k * n + env_id] = goal;
     }
     if ((TASK_FLAGS & FLAG_PUSH) != 0u) {
         let ps = tget_u(T_PUSH_STEP);

@@ -242,6 +242,8 @@ pub const FLAG_DR: u32 = 4;
 pub const FLAG_STRICT: u32 = 8;
 pub const FLAG_FIXED_COMMAND: u32 = 16;
 pub const FLAG_FORCE_RESET: u32 = 32;
+/// Compile-time: PD targets clipped to the joint range (`TaskConfig::clip_target`).
+pub const FLAG_CLIP_TARGET: u32 = 128;
 /// Runtime flag of an imagination env (`envs::judge`): score what the buffers hold, no reset.
 pub const FLAG_JUDGE: u32 = 64;
 
@@ -580,6 +582,7 @@ pub fn task_flags(config: &TaskConfig) -> u32 {
         (config.domain_randomization, FLAG_DR),
         (config.termination == Termination::Strict, FLAG_STRICT),
         (config.command == CommandMode::Fixed, FLAG_FIXED_COMMAND),
+        (config.clip_target, FLAG_CLIP_TARGET),
     ]
     .into_iter()
     .filter(|(on, _)| *on)

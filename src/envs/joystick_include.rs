@@ -9,10 +9,10 @@ use crate::sim::codegen::{Topology, kinematics_wgsl};
 
 use super::EnvError;
 use super::joystick::{
-    FLAG_DR, FLAG_FIXED_COMMAND, FLAG_FORCE_RESET, FLAG_JUDGE, FLAG_NOISE, FLAG_PUSH, FLAG_STRICT,
-    FRAME_GEOM, FRAME_IMU, FRAME_LEFT_CONTACT, FRAME_LEFT_FOOT, FRAME_RIGHT_CONTACT, FRAME_RIGHT_FOOT,
-    FRAME_TORSO, FrameSet, JOINT_HIP_ROLL, JOINT_HIP_YAW, JOINT_KNEE, task_flags, task_slot_table,
-    task_slots, touch_groups,
+    FLAG_CLIP_TARGET, FLAG_DR, FLAG_FIXED_COMMAND, FLAG_FORCE_RESET, FLAG_JUDGE, FLAG_NOISE, FLAG_PUSH,
+    FLAG_STRICT, FRAME_GEOM, FRAME_IMU, FRAME_LEFT_CONTACT, FRAME_LEFT_FOOT, FRAME_RIGHT_CONTACT,
+    FRAME_RIGHT_FOOT, FRAME_TORSO, FrameSet, JOINT_HIP_ROLL, JOINT_HIP_YAW, JOINT_KNEE, task_flags,
+    task_slot_table, task_slots, touch_groups,
 };
 use super::layout::layouts;
 use super::task::{GeomShape, TaskConfig, Variant};
@@ -52,6 +52,7 @@ pub fn constants(config: &TaskConfig, set: &FrameSet, nu: usize) -> String {
             ("FLAG_FIXED_COMMAND", FLAG_FIXED_COMMAND),
             ("FLAG_FORCE_RESET", FLAG_FORCE_RESET),
             ("FLAG_JUDGE", FLAG_JUDGE),
+            ("FLAG_CLIP_TARGET", FLAG_CLIP_TARGET),
             ("TASK_FLAGS", task_flags(config)),
             ("FRAME_IMU", FRAME_IMU),
             ("FRAME_LEFT_FOOT", FRAME_LEFT_FOOT),

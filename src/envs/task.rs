@@ -253,6 +253,10 @@ pub struct TaskConfig {
     pub episode_length: u32,
     /// PD target = default pose + action_scale · clamp(action, −1, 1).
     pub action_scale: f64,
+    /// Clip the PD target to the joint range (the explicit PD of LIFT's Brax finetune env,
+    /// TASKS_REFERENCE.md §2 (B)) (default: false).
+    #[serde(default)]
+    pub clip_target: bool,
     pub noise: bool,
     /// Uniform noise half-widths: gravity, gyro, joint angle, joint velocity.
     pub noise_scales: [f64; 4],
@@ -346,6 +350,7 @@ impl TaskConfig {
             terrain_seed: 7,
             episode_length: 1000,
             action_scale: 1.0,
+            clip_target: false,
             noise: true,
             noise_scales: [0.05, 0.2, 0.03, 1.5],
             push: true,

@@ -26,6 +26,7 @@ pub mod pendulum;
 pub mod rollout;
 pub mod run;
 pub mod store;
+pub mod target;
 
 pub use buffer::{EnvBuffer, RealRow};
 pub use config::{FinetuneConfig, Method};

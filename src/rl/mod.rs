@@ -23,7 +23,7 @@ pub use checkpoint::{CheckpointError, CheckpointState};
 pub use error::RlError;
 pub use learner::{Learner, TrainConfig};
 pub use normalizer::RunningNorm;
-pub use overrides::{OverrideError, Overrides};
+pub use overrides::{OverrideError, Overrides, apply_table};
 pub use replay::{Batch, Replay};
 pub use run::{Metrics, RunConfig, RunDir, RunError, RunRequest, task_settings};
 pub use sac::{Losses, Sac, SacConfig};

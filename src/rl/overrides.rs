@@ -72,10 +72,7 @@ impl Overrides {
     ) -> Result<T, OverrideError> {
         let patch = self.section(section)?;
         let Some(patch) = patch else { return Ok(base.clone()) };
-        let mut value = serde_json::to_value(base).map_err(|e| err(&self.path, e))?;
-        let patch = serde_json::to_value(patch).map_err(|e| err(&self.path, e))?;
-        merge(&mut value, patch, section).map_err(|e| err(&self.path, e))?;
-        serde_json::from_value(value).map_err(|e| err(&self.path, format!("[{section}]: {e}")))
+        apply_table(base, patch, section).map_err(|e| err(&self.path, e))
     }
 
     /// Whether the file has a `[section]` table.
@@ -93,6 +90,32 @@ impl Overrides {
             _ => Err(err(&self.path, format!("no section `{section}`"))),
         }
     }
+}
+
+/// `base` with the keys of `patch` (a `[section]` table) deep-merged in; an unknown key or a
+/// value of the wrong type is an error naming `[section]` and the key.
+pub fn apply_table<T: Serialize + DeserializeOwned>(
+    base: &T,
+    patch: &toml::Table,
+    section: &str,
+) -> Result<T, String> {
+    let value = serde_json::to_value(base).map_err(|e| e.to_string())?;
+    let with = |patch: serde_json::Value| -> Result<T, String> {
+        let mut v = value.clone();
+        merge(&mut v, patch, section)?;
+        serde_json::from_value(v).map_err(|e| e.to_string())
+    };
+    let whole = serde_json::to_value(patch).map_err(|e| e.to_string())?;
+    with(whole).map_err(|e| {
+        // Name the key: the first one that fails on its own.
+        for (k, v) in patch {
+            let one: toml::Table = [(k.clone(), v.clone())].into_iter().collect();
+            if let Err(e) = serde_json::to_value(&one).map_err(|e| e.to_string()).and_then(&with) {
+                return format!("[{section}] key `{k}`: {e}");
+            }
+        }
+        format!("[{section}]: {e}")
+    })
 }
 
 /// Deep-merge `patch` into `base`: tables merge key by key, anything else replaces.

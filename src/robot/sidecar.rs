@@ -105,6 +105,11 @@ const BUILTIN: &[(&str, &str, &str)] = &[
         include_str!("../../assets/robots/t1_12dof.urdf"),
     ),
     (
+        "t1_12dof_box",
+        include_str!("../../assets/robots/t1_12dof_box.toml"),
+        include_str!("../../assets/robots/t1_12dof.urdf"),
+    ),
+    (
         "t1_23dof",
         include_str!("../../assets/robots/t1_23dof.toml"),
         include_str!("../../assets/robots/t1_23dof.urdf"),

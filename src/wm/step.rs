@@ -62,7 +62,10 @@ impl RowStep {
             codec: WmCodec::new(config, model, ctrl_dt)?,
             physics: KnownPhysics {
                 model: model.clone(),
-                pd: PdLaw::of_model(model, &default_q, config.action_scale),
+                pd: PdLaw {
+                    clip_target: config.clip_target,
+                    ..PdLaw::of_model(model, &default_q, config.action_scale)
+                },
                 sim_dt: sim.sim_dt,
                 substeps: sim.substeps as usize,
                 gravity: sim.gravity,

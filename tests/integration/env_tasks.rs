@@ -580,3 +580,39 @@ fn same_seed_gives_bitwise_identical_rollouts_and_another_seed_differs() {
     assert_eq!(bits(&a), bits(&b));
     assert_ne!(bits(&a), bits(&c));
 }
+
+/// With `clip_target` (the Brax finetune env's explicit PD) the PD targets are the default pose
+/// plus the scaled action, clipped to each joint's range; without it they are not clipped.
+#[test]
+fn pd_targets_are_clipped_to_the_joint_range_when_asked() {
+    let Some(ctx) = crate::gpu!() else { return };
+    let model = RobotModel::load("t1_12dof").unwrap();
+    let home = model.keyframe("home").unwrap().clone();
+    let q0: Vec<f64> = model.actuated_q_indices().iter().map(|&i| home.q[i]).collect();
+    let ranges: Vec<(f64, f64)> = model.actuated.iter().map(|&b| model.bodies[b].limit.unwrap()).collect();
+    let n = 4;
+    let nu = model.nu();
+    // ±1 on every joint: some targets leave the range (hip roll −0.3 … 1.57 from 0 − 1, knee 0 …
+    // from 0.4 − 1), others stay inside.
+    let actions: Vec<f32> = (0..n * nu).map(|i| if (i / nu) % 2 == 0 { 1.0 } else { -1.0 }).collect();
+    let mut clipped_any = false;
+    for clip in [false, true] {
+        let mut config = quiet("t1-lowdim-sim-finetune");
+        config.clip_target = clip;
+        let mut env = VecEnv::new(ctx, config, n).unwrap();
+        env.reset(ctx, 1).unwrap();
+        env.write_actions(ctx, &actions).unwrap();
+        env.apply_actions(ctx);
+        let ctrl = env.sim.state.ctrl.read(ctx).unwrap();
+        for e in 0..n {
+            for k in 0..nu {
+                let raw = q0[k] + actions[e * nu + k] as f64;
+                let want = if clip { raw.clamp(ranges[k].0, ranges[k].1) } else { raw };
+                clipped_any |= clip && want != raw;
+                let got = ctrl[k * n + e] as f64;
+                assert!((got - want).abs() < 1e-6, "clip {clip}, env {e}, joint {k}: {got} vs {want}");
+            }
+        }
+    }
+    assert!(clipped_any, "no target left the joint range: the check clipped nothing");
+}

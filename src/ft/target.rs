@@ -1,0 +1,195 @@
+//! Finetuning targets as configuration (issue 12 item 1): a named, file-defined change of a
+//! task and its simulator settings. A humanoid target file holds `name`, `description`,
+//! `base_task` (the preset it changes), `speed` (the fixed forward command, m/s), and `[task]`
+//! and `[sim]` tables merged into the preset's `TaskConfig` and its default `SimConfig` exactly
+//! as a `--config` file's are (an unknown key is an error naming the file and the key). A
+//! pendulum target (`[pendulum]`) is `ft::pendulum::PendulumTarget`. Shipped targets live in
+//! `assets/targets/` and are embedded.
+
+use std::path::Path;
+
+use crate::envs::{CommandMode, TaskConfig, VecEnv};
+use crate::rl::apply_table;
+use crate::sim::SimConfig;
+
+use super::FtError;
+use super::pendulum::PendulumTarget;
+
+/// The shipped humanoid targets: (name, file text).
+pub const HUMANOID_TARGETS: [(&str, &str); 1] =
+    [("t1-sim-to-sim", include_str!("../../assets/targets/t1-sim-to-sim.toml"))];
+
+/// A humanoid target: the task and simulator settings the target env runs with.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct HumanoidTarget {
+    pub name: String,
+    pub description: String,
+    /// The preset the target changes (a policy and world model of it finetune here).
+    pub base_task: String,
+    /// The task as the target runs it (its `name` stays the base task's).
+    pub task: TaskConfig,
+    pub sim: SimConfig,
+}
+
+/// Any target.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Target {
+    Pendulum(PendulumTarget),
+    Humanoid(HumanoidTarget),
+}
+
+impl HumanoidTarget {
+    /// Parse a target file's text; errors name `file` and the key.
+    pub fn parse(text: &str, file: &str) -> Result<Self, FtError> {
+        let bad = |what: String| FtError::Config(format!("target {file}: {what}"));
+        let mut table: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| bad(e.to_string().lines().collect::<Vec<_>>().join(" ")))?;
+        let mut string = |key: &str, required: bool| -> Result<String, FtError> {
+            match table.remove(key) {
+                Some(toml::Value::String(s)) => Ok(s),
+                None if !required => Ok(String::new()),
+                None => Err(bad(format!("missing key `{key}`"))),
+                Some(v) => Err(bad(format!("`{key}` must be a string, got {v}"))),
+            }
+        };
+        let name = string("name", true)?;
+        let description = string("description", false)?;
+        let base_task = string("base_task", true)?;
+        let speed = match table.remove("speed") {
+            None => None,
+            Some(toml::Value::Float(x)) => Some(x),
+            Some(toml::Value::Integer(x)) => Some(x as f64),
+            Some(v) => return Err(bad(format!("`speed` must be a number (m/s), got {v}"))),
+        };
+        let mut section = |key: &str| -> Result<Option<toml::Table>, FtError> {
+            match table.remove(key) {
+                None => Ok(None),
+                Some(toml::Value::Table(t)) => Ok(Some(t)),
+                Some(_) => Err(bad(format!("`{key}` must be a table ([{key}])"))),
+            }
+        };
+        let (task_patch, sim_patch) = (section("task")?, section("sim")?);
+        if let Some(k) = table.keys().next() {
+            return Err(bad(format!(
+                "unknown key `{k}` (expected name, description, base_task, speed, [task], [sim])"
+            )));
+        }
+        let base = TaskConfig::preset(&base_task).map_err(|e| bad(format!("base_task: {e}")))?;
+        let mut task = match &task_patch {
+            Some(p) => apply_table(&base, p, "task").map_err(bad)?,
+            None => base,
+        };
+        task.name = base_task.clone();
+        let sim_base = VecEnv::default_sim(&task);
+        let sim = match &sim_patch {
+            Some(p) => apply_table(&sim_base, p, "sim").map_err(bad)?,
+            None => sim_base,
+        };
+        let mut t = Self { name, description, base_task, task, sim };
+        if let Some(v) = speed {
+            t = t.with_speed(v).map_err(|e| bad(e.to_string()))?;
+        }
+        t.task.validate().map_err(|e| bad(format!("[task]: {e}")))?;
+        t.sim.validate().map_err(|e| bad(format!("[sim]: {e}")))?;
+        Ok(t)
+    }
+
+    /// The target with the fixed forward command `(speed, 0, 0)`.
+    pub fn with_speed(mut self, speed: f64) -> Result<Self, FtError> {
+        if !speed.is_finite() || speed.abs() > 5.0 {
+            return Err(FtError::Config(format!("speed {speed} m/s: must be finite and within ±5 m/s")));
+        }
+        self.task.command = CommandMode::Fixed;
+        self.task.fixed_command = [speed, 0.0, 0.0];
+        Ok(self)
+    }
+
+    /// The commanded forward speed.
+    pub fn speed(&self) -> f64 {
+        self.task.fixed_command[0]
+    }
+}
+
+impl Target {
+    /// A shipped target by name, or a target TOML file (a `[pendulum]` table makes it a
+    /// pendulum target).
+    pub fn load(name_or_path: &str) -> Result<Self, FtError> {
+        if let Some((_, text)) = HUMANOID_TARGETS.iter().find(|(n, _)| *n == name_or_path) {
+            let file = format!("assets/targets/{name_or_path}.toml");
+            return Ok(Self::Humanoid(HumanoidTarget::parse(text, &file)?));
+        }
+        if super::pendulum::TARGETS.iter().any(|(n, _)| *n == name_or_path) {
+            return Ok(Self::Pendulum(PendulumTarget::load(name_or_path)?));
+        }
+        let path = Path::new(name_or_path);
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            let names: Vec<&str> =
+                HUMANOID_TARGETS.iter().chain(super::pendulum::TARGETS.iter()).map(|t| t.0).collect();
+            FtError::Config(format!(
+                "target `{name_or_path}`: not a shipped target ({}) and not a readable file ({e})",
+                names.join(", ")
+            ))
+        })?;
+        let file = path.display().to_string();
+        let is_pendulum = text.parse::<toml::Table>().map(|t| t.contains_key("pendulum")).unwrap_or(false);
+        if is_pendulum {
+            Ok(Self::Pendulum(PendulumTarget::parse(&text, &file)?))
+        } else {
+            Ok(Self::Humanoid(HumanoidTarget::parse(&text, &file)?))
+        }
+    }
+
+    pub fn name(&self) -> &str {
+        match self {
+            Self::Pendulum(t) => &t.name,
+            Self::Humanoid(t) => &t.name,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shipped_sim_to_sim_target_is_the_brax_finetune_env() {
+        let Target::Humanoid(t) = Target::load("t1-sim-to-sim").unwrap() else { panic!("humanoid") };
+        assert_eq!(t.task.name, "t1-lowdim-sim-finetune");
+        assert_eq!(t.task.robot, "t1_12dof_box");
+        assert!(t.task.clip_target && !t.task.push && !t.task.noise && !t.task.domain_randomization);
+        assert_eq!(t.task.fixed_command, [1.5, 0.0, 0.0]);
+        assert_eq!(t.task.gait_frequency, [1.5, 1.5]);
+        assert_eq!(
+            (t.sim.friction, t.sim.timeconst, t.sim.dampratio, t.sim.impedance),
+            (0.6, 0.02, 1.0, 0.9)
+        );
+        // Unchanged settings come from the preset.
+        let base = TaskConfig::preset("t1-lowdim-sim-finetune").unwrap();
+        assert_eq!(t.task.scales, base.scales);
+        assert_eq!(t.with_speed(0.6).unwrap().speed(), 0.6);
+        // The target robot: explicit PD, no passive terms, armature 0.01, box-sole vertices.
+        let m = crate::robot::RobotModel::load("t1_12dof_box").unwrap();
+        let src = crate::robot::RobotModel::load("t1_12dof").unwrap();
+        assert_eq!(m.nq, src.nq);
+        for (a, s) in m.actuators.iter().zip(&src.actuators) {
+            assert_eq!((a.kp, a.armature, a.damping, a.frictionloss), (s.kp, 0.01, 0.0, 0.0));
+            assert_eq!(a.kd, s.damping, "Kd of the explicit PD is the source's joint damping");
+        }
+        assert_eq!(m.keyframe("home").unwrap().q[2], 0.72);
+    }
+
+    #[test]
+    fn a_bad_target_file_names_the_file_and_key() {
+        let text = "name = \"x\"\nbase_task = \"t1-lowdim-sim-finetune\"\n[task]\nrobbot = \"t1_12dof\"\n";
+        let e = HumanoidTarget::parse(text, "my.toml").unwrap_err().to_string();
+        assert!(e.contains("my.toml") && e.contains("robbot"), "{e}");
+        let e = HumanoidTarget::parse("name = \"x\"\nbase_task = \"t1\"\nspeeed = 1\n", "my.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("my.toml") && e.contains("speeed"), "{e}");
+        let text = "name = \"x\"\nbase_task = \"t1-lowdim-sim-finetune\"\n[sim]\nfriction = \"high\"\n";
+        let e = HumanoidTarget::parse(text, "my.toml").unwrap_err().to_string();
+        assert!(e.contains("my.toml") && e.contains("friction"), "{e}");
+    }
+}
