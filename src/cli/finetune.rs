@@ -3,21 +3,25 @@
 //! (docs/finetune.md).
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
-use lift::envs::BatchEnv;
 use lift::envs::pendulum::{PendulumEnv, PendulumPhysics};
+use lift::envs::{BatchEnv, TaskConfig, VecEnv};
 use lift::ft::bridge::{self, Bridge};
 use lift::ft::buffer::RowDims;
 use lift::ft::collect::{Collector, EnvCollector};
+use lift::ft::humanoid::HumanoidImagine;
 use lift::ft::pendulum::{PendulumImagine, PendulumTarget, check_finetune_config, known_physics};
-use lift::ft::{FinetuneConfig, Finetuner, Method, Resume, store};
+use lift::ft::target::{HumanoidTarget, Target};
+use lift::ft::{FinetuneConfig, Finetuner, Imagine, Method, Resume, store};
 use lift::gpu::TrainBackend;
-use lift::rl::{Learner, Overrides, checkpoint};
-use lift::wm::KnownModel;
+use lift::rl::{Learner, Overrides, RunConfig, checkpoint};
+use lift::sim::SimConfig;
 use lift::wm::model::{ModelKind, WmConfig};
+use lift::wm::{KnownModel, RowStep, StepSpec};
 
 use super::{context, write_atomic};
 
@@ -34,7 +38,8 @@ pub struct FinetuneArgs {
     /// Target: a shipped name (`pendulum-heavy`) or a target TOML file.
     #[arg(long)]
     target: Option<String>,
-    /// Commanded forward speed of a humanoid target (m/s).
+    /// Commanded forward speed of a humanoid target (m/s; the paper's are 0.6, 1.0 and 1.5;
+    /// default: the target file's `speed`).
     #[arg(long)]
     speed: Option<f64>,
     /// lift, sac, mbpo or ssrl.
@@ -89,6 +94,23 @@ pub struct RobotArgs {
     seed: u32,
 }
 
+/// The target of a run as recorded in its config.json.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum RunTarget {
+    Pendulum(PendulumTarget),
+    Humanoid(HumanoidTarget),
+}
+
+impl RunTarget {
+    fn name(&self) -> &str {
+        match self {
+            Self::Pendulum(t) => &t.name,
+            Self::Humanoid(t) => &t.name,
+        }
+    }
+}
+
 /// config.json of a finetuning run: everything needed to continue it.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 struct FtRunConfig {
@@ -96,7 +118,11 @@ struct FtRunConfig {
     method: Method,
     policy: Option<PathBuf>,
     wm: Option<String>,
-    target: PendulumTarget,
+    target: RunTarget,
+    /// The source task's settings and simulator (a humanoid policy's pretraining run): the
+    /// world model's known physics.
+    #[serde(default)]
+    source: Option<(TaskConfig, SimConfig)>,
     finetune: FinetuneConfig,
     wm_config: WmConfig,
     #[serde(default)]
@@ -119,19 +145,36 @@ fn new_run(args: &FinetuneArgs, backend: TrainBackend, adapter: &str) -> Result<
     let target_name = args.target.as_deref().context("--target: required (a shipped name or a TOML file)")?;
     let policy = args.policy.clone().context("--policy: required (a `lift pretrain` run directory)")?;
     let (task, _) = policy_task(&policy)?;
-    if task != "pendulum" {
-        bail!(
-            "--policy {}: a `{task}` policy; finetuning runs on the pendulum system so far (the humanoid \
-             target env and imagination are not built yet, docs/finetune.md)",
-            policy.display()
-        );
-    }
-    if args.speed.is_some() {
-        bail!("--speed: the pendulum target has no velocity command");
-    }
-    let target = PendulumTarget::load(target_name).context("--target")?;
-    let mut finetune = check_finetune_config();
-    let mut wm_config = lift::ft::pendulum::check_wm_config();
+    let (target, mut finetune, mut wm_config, source) = match Target::load(target_name).context("--target")? {
+        Target::Pendulum(t) => {
+            if task != "pendulum" {
+                bail!(
+                    "--policy {}: a `{task}` policy; target `{}` finetunes `pendulum` policies",
+                    policy.display(),
+                    t.name
+                );
+            }
+            if args.speed.is_some() {
+                bail!("--speed: the pendulum target has no velocity command");
+            }
+            (RunTarget::Pendulum(t), check_finetune_config(), lift::ft::pendulum::check_wm_config(), None)
+        }
+        Target::Humanoid(mut t) => {
+            if task != t.base_task {
+                bail!(
+                    "--policy {}: a `{task}` policy; target `{}` finetunes `{}` policies",
+                    policy.display(),
+                    t.name,
+                    t.base_task
+                );
+            }
+            if let Some(v) = args.speed {
+                t = t.with_speed(v).context("--speed")?;
+            }
+            let source = source_settings(&policy, &task)?;
+            (RunTarget::Humanoid(t), FinetuneConfig::default(), WmConfig::default(), Some(source))
+        }
+    };
     if let Some(path) = &args.config {
         let o = Overrides::load(path).context("--config")?;
         finetune = o.apply("finetune", &finetune).context("--config")?;
@@ -168,6 +211,7 @@ fn new_run(args: &FinetuneArgs, backend: TrainBackend, adapter: &str) -> Result<
         policy: Some(policy),
         wm,
         target,
+        source,
         finetune,
         wm_config,
         bridge: args.bridge.clone(),
@@ -178,6 +222,41 @@ fn new_run(args: &FinetuneArgs, backend: TrainBackend, adapter: &str) -> Result<
     })
 }
 
+/// The source task's settings of a humanoid policy: its pretraining run's record
+/// (`config.json`), or the preset's.
+fn source_settings(policy: &Path, task: &str) -> Result<(TaskConfig, SimConfig)> {
+    let path = policy.join("config.json");
+    if let Ok(text) = std::fs::read_to_string(&path) {
+        let rc: RunConfig = serde_json::from_str(&text)
+            .with_context(|| format!("--policy {}: not a `lift pretrain` run config", path.display()))?;
+        if let Some(t) = rc.task_config {
+            return Ok((t, rc.sim));
+        }
+    }
+    let t = TaskConfig::preset(task).with_context(|| format!("--policy {}", policy.display()))?;
+    let sim = VecEnv::default_sim(&t);
+    Ok((t, sim))
+}
+
+/// The world model's known physics of a run: the pendulum's, or the source task's row step
+/// (with the device kernels on the wgpu backend).
+fn known_of(rc: &FtRunConfig, ctx: &lift::gpu::GpuContext) -> Result<(KnownModel, Option<Arc<RowStep>>)> {
+    match &rc.source {
+        None => Ok((KnownModel::from(known_physics(&PendulumPhysics::default())?), None)),
+        Some((task, sim)) => {
+            let model = lift::robot::RobotModel::load(&task.robot)
+                .with_context(|| format!("robot {}", task.robot))?;
+            let step =
+                Arc::new(RowStep::new(task, &model, sim).with_context(|| format!("task `{}`", task.name))?);
+            let spec = match rc.backend {
+                TrainBackend::Wgpu => StepSpec::with_gpu(step.clone(), ctx)?,
+                _ => StepSpec::cpu(step.clone()),
+            };
+            Ok((spec.into(), Some(step)))
+        }
+    }
+}
+
 /// The world model a new run starts from: a pretrained run's, or a fresh one.
 fn start_model(
     rc: &FtRunConfig,
@@ -186,7 +265,9 @@ fn start_model(
 ) -> Result<Option<lift::wm::model::WorldModel>> {
     let Some(wm) = &rc.wm else { return Ok(None) };
     if wm == "none" {
-        return Ok(Some(lift::ft::pendulum::fresh_model(device, &rc.wm_config)?));
+        let dims = known.dims();
+        let spec = (rc.wm_config.model == ModelKind::Physics).then(|| known.clone());
+        return Ok(Some(lift::ft::fresh_model(device, &rc.wm_config, dims, spec)?));
     }
     let dir = Path::new(wm);
     let at = || format!("--wm {}", dir.display());
@@ -241,10 +322,17 @@ pub fn run(adapter: &str, args: FinetuneArgs) -> Result<()> {
             (args.out.clone(), rc, false)
         }
     };
-    let target: PendulumPhysics = rc.target.pendulum;
-    let known = KnownModel::from(known_physics(&PendulumPhysics::default())?);
-    let env = PendulumEnv::with_physics(&ctx, 1, &target)?;
-    let dims = env.dims();
+    let (known, step) = known_of(&rc, &ctx)?;
+    let (dims, wm_dim) = match &rc.target {
+        RunTarget::Pendulum(t) => {
+            let env = PendulumEnv::with_physics(&ctx, 1, &t.pendulum)?;
+            (env.dims(), env.wm_dim())
+        }
+        RunTarget::Humanoid(t) => {
+            let env = VecEnv::with_sim(&ctx, t.task.clone(), t.sim.clone(), 1)?;
+            (env.dims(), env.wm_dim())
+        }
+    };
     let mut consumed = Vec::new();
     let (learner, model, resume, train) = if resumed && store::checkpoint_dir(&out).exists() {
         let r = store::load(&out, Some(known.clone()), &device)
@@ -254,10 +342,14 @@ pub fn run(adapter: &str, args: FinetuneArgs) -> Result<()> {
         (r.learner, r.model, Some(resume), r.state.train)
     } else {
         let policy = rc.policy.as_ref().context("config.json: no policy")?;
-        let (learner, train) = lift::ft::pendulum::start_learner(rc.method, policy, dims, &device)
+        let (learner, train) = lift::ft::start_learner(rc.method, policy, dims, &device)
             .with_context(|| format!("--policy {}", policy.display()))?;
         (learner, start_model(&rc, &known, &device)?, None, train)
     };
+    if let RunTarget::Humanoid(t) = &rc.target {
+        // Checked before the run directory appears.
+        HumanoidImagine::new(t, step.clone().context("a humanoid run has a row step")?)?;
+    }
     if !resumed {
         // Everything loaded: only now does the run directory appear.
         std::fs::create_dir_all(&out).with_context(|| format!("--out {}", out.display()))?;
@@ -267,20 +359,54 @@ pub fn run(adapter: &str, args: FinetuneArgs) -> Result<()> {
     if done >= rc.finetune.epochs {
         bail!("--epochs: the run has done {done} epochs already; ask for more");
     }
-    let run = Run { ctx: &ctx, rc: &rc, out: &out, target, device: &device, train: &train, done };
-    match &rc.bridge {
+    let run = Run { ctx: &ctx, rc: &rc, out: &out, device: &device, train: &train, done };
+    let start = Start { learner, model, resume };
+    let bridge = match &rc.bridge {
         Some(dir) => {
-            let rows = RowDims { obs: dims.0, privileged: dims.1, action: dims.2, wm: env.wm_dim() };
+            let rows = RowDims { obs: dims.0, privileged: dims.1, action: dims.2, wm: wm_dim };
             let timeout = std::time::Duration::from_secs_f64(rc.bridge_timeout_s.max(0.0));
-            let bridge = Bridge::new(dir, &rc.task, rows, consumed, timeout)
-                .with_context(|| format!("--bridge {}", dir.display()))?;
-            run.drive(bridge, learner, model, resume)
+            Some(
+                Bridge::new(dir, &rc.task, rows, consumed, timeout)
+                    .with_context(|| format!("--bridge {}", dir.display()))?,
+            )
         }
-        None => {
-            let seed = (rc.finetune.seed as u32 ^ 0x7a9).wrapping_add(done as u32);
-            run.drive(EnvCollector::new(&ctx, env, seed)?, learner, model, resume)
+        None => None,
+    };
+    let seed = (rc.finetune.seed as u32 ^ 0x7a9).wrapping_add(done as u32);
+    let n_eval = rc.finetune.eval_envs;
+    match &rc.target {
+        RunTarget::Pendulum(t) => {
+            let imagine = PendulumImagine::new(t.pendulum);
+            let eval = PendulumEnv::with_physics(&ctx, n_eval, &t.pendulum)?;
+            match bridge {
+                Some(b) => run.drive(b, imagine, eval, 200, start),
+                None => {
+                    let env = PendulumEnv::with_physics(&ctx, 1, &t.pendulum)?;
+                    run.drive(EnvCollector::new(&ctx, env, seed)?, imagine, eval, 200, start)
+                }
+            }
+        }
+        RunTarget::Humanoid(t) => {
+            let step = step.context("a humanoid run has a row step")?;
+            let imagine = HumanoidImagine::new(t, step)?;
+            let eval = VecEnv::with_sim(&ctx, t.task.clone(), t.sim.clone(), n_eval)?;
+            let steps = t.task.episode_length as usize;
+            match bridge {
+                Some(b) => run.drive(b, imagine, eval, steps, start),
+                None => {
+                    let env = VecEnv::with_sim(&ctx, t.task.clone(), t.sim.clone(), 1)?;
+                    run.drive(EnvCollector::new(&ctx, env, seed)?, imagine, eval, steps, start)
+                }
+            }
         }
     }
+}
+
+/// What a run starts from: the learner, the model and, when resuming, the saved state.
+struct Start {
+    learner: Learner,
+    model: Option<lift::wm::model::WorldModel>,
+    resume: Option<Resume>,
 }
 
 /// What every epoch of a run needs, whatever collects its transitions.
@@ -288,42 +414,40 @@ struct Run<'a> {
     ctx: &'a lift::gpu::GpuContext,
     rc: &'a FtRunConfig,
     out: &'a Path,
-    target: PendulumPhysics,
     device: &'a burn::tensor::Device,
     train: &'a lift::rl::TrainConfig,
     done: usize,
 }
 
 impl Run<'_> {
-    fn publish<C: Collector>(&self, ft: &Finetuner<C, PendulumImagine, PendulumEnv>) -> Result<()> {
+    fn publish<C: Collector, I: Imagine, E: BatchEnv>(&self, ft: &Finetuner<C, I, E>) -> Result<()> {
         let Some(dir) = &self.rc.bridge else { return Ok(()) };
         let d = ft.env_buffer.dims;
         bridge::publish(dir, &self.rc.task, &ft.learner, self.train, ft.epoch as u64, ft.epoch, d)
             .with_context(|| format!("--bridge {}", dir.display()))
     }
 
-    fn drive<C: Collector>(
+    fn drive<C: Collector, I: Imagine, E: BatchEnv>(
         &self,
         collector: C,
-        learner: Learner,
-        model: Option<lift::wm::model::WorldModel>,
-        resume: Option<Resume>,
+        imagine: I,
+        eval_env: E,
+        eval_steps: usize,
+        start: Start,
     ) -> Result<()> {
-        let (ctx, rc, out, target, done) = (self.ctx, self.rc, self.out, self.target, self.done);
-        let device = self.device;
+        let (ctx, rc, out, done) = (self.ctx, self.rc, self.out, self.done);
         let train = self.train;
-        let eval_env = PendulumEnv::with_physics(&ctx, rc.finetune.eval_envs, &target)?;
         let mut ft = Finetuner::new(
             rc.finetune.clone(),
             rc.method,
-            learner,
-            model,
+            start.learner,
+            start.model,
             collector,
-            PendulumImagine::new(target),
+            imagine,
             eval_env,
-            200,
-            device,
-            resume,
+            eval_steps,
+            self.device,
+            start.resume,
         )?;
         self.publish(&ft)?;
         let metrics_path = out.join("metrics.jsonl");
@@ -334,7 +458,10 @@ impl Run<'_> {
             .with_context(|| format!("{}", metrics_path.display()))?;
         eprintln!(
             "finetuning ({:?}) the `{}` policy in target `{}` from epoch {done} to {}",
-            rc.method, rc.task, rc.target.name, rc.finetune.epochs
+            rc.method,
+            rc.task,
+            rc.target.name(),
+            rc.finetune.epochs
         );
         let bar = indicatif::ProgressBar::new(rc.finetune.epochs as u64);
         bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} epoch {pos}/{len} {msg}").unwrap());
@@ -348,7 +475,7 @@ impl Run<'_> {
             metrics.flush()?;
             let model = ft.trainer.as_ref().map(|t| &t.model);
             store::save(
-                &out,
+                out,
                 &rc.task,
                 &ft.learner,
                 train,
@@ -363,8 +490,10 @@ impl Run<'_> {
             ft.collector.saved()?;
             self.publish(&ft)?;
             bar.set_position(ft.epoch as u64);
+            let speed =
+                r.eval.mean_forward_speed.map_or(String::new(), |v| format!(", forward speed {v:.2} m/s"));
             bar.set_message(format!(
-                "env steps {}, eval return {:.1}, model rows/s {:.0}",
+                "env steps {}, eval return {:.1}{speed}, model rows/s {:.0}",
                 r.env_steps, r.eval.mean_return, r.rollout_steps_per_s
             ));
             last = Some(r);
@@ -373,7 +502,7 @@ impl Run<'_> {
         let last = last.expect("at least one epoch ran");
         println!(
             "{}",
-            serde_json::json!({ "run": out, "task": rc.task, "method": rc.method, "target": rc.target.name,
+            serde_json::json!({ "run": out, "task": rc.task, "method": rc.method, "target": rc.target.name(),
             "epochs": ft.epoch, "env_steps": last.env_steps, "eval": last.eval })
         );
         Ok(())

@@ -131,7 +131,7 @@ pub trait BatchEnv {
     }
     /// Velocity-tracking errors of each env's reached state, from its privileged row:
     /// (‖c_xy − v_xy‖ in m/s, |c_ω − ω_z| in rad/s). None for tasks without a velocity command.
-    fn tracking_errors(&self, _next_privileged: &[f32]) -> Option<Vec<[f64; 2]>> {
+    fn tracking_errors(&self, _next_privileged: &[f32]) -> Option<Vec<[f64; 3]>> {
         None
     }
 }

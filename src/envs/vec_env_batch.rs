@@ -17,14 +17,14 @@ impl BatchEnv for VecEnv {
         self.num_envs
     }
 
-    fn tracking_errors(&self, next_privileged: &[f32]) -> Option<Vec<[f64; 2]>> {
+    fn tracking_errors(&self, next_privileged: &[f32]) -> Option<Vec<[f64; 3]>> {
         let reader = self.config.tracking_reader();
         Some(
             next_privileged
                 .chunks(self.priv_dim)
                 .map(|row| {
                     let (c, v) = reader.read(row);
-                    [((c[0] - v[0]).powi(2) + (c[1] - v[1]).powi(2)).sqrt(), (c[2] - v[2]).abs()]
+                    [((c[0] - v[0]).powi(2) + (c[1] - v[1]).powi(2)).sqrt(), (c[2] - v[2]).abs(), v[0]]
                 })
                 .collect(),
         )

@@ -21,6 +21,7 @@ pub mod bridge;
 pub mod buffer;
 pub mod collect;
 pub mod config;
+pub mod humanoid;
 pub mod judge;
 pub mod pendulum;
 pub mod rollout;
@@ -30,8 +31,8 @@ pub mod target;
 
 pub use buffer::{EnvBuffer, RealRow};
 pub use config::{FinetuneConfig, Method};
-pub use rollout::{Imagine, RolloutStats, rollout};
-pub use run::{EpochReport, Finetuner, PhaseSeconds, Resume};
+pub use rollout::{Imagine, Judged, RolloutStats, rollout};
+pub use run::{EpochReport, Finetuner, PhaseSeconds, Resume, fresh_model, start_learner};
 
 /// Errors of finetuning; each names the file, field or run at fault.
 #[derive(Debug, thiserror::Error)]

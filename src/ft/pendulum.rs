@@ -13,7 +13,7 @@ use crate::envs::pendulum::{PendulumEnv, PendulumPhysics};
 use crate::envs::{BatchEnv, host_tensor};
 use crate::gpu::GpuContext;
 use crate::rl::check::PendulumRun;
-use crate::rl::{Learner, TrainConfig, TransitionLog, checkpoint, log_fields, train};
+use crate::rl::{Learner, TransitionLog, checkpoint, log_fields, train};
 use crate::robot::RobotModel;
 use crate::wm::KnownModel;
 use crate::wm::data::open_log;
@@ -24,7 +24,7 @@ use crate::wm::train::{Trainer, WmData, fit_scaling};
 use super::FtError;
 use super::collect::EnvCollector;
 use super::config::{FinetuneConfig, Method};
-use super::rollout::Imagine;
+use super::rollout::{Imagine, Judged};
 use super::run::{EpochReport, Finetuner};
 
 /// A pendulum target: a named change of the plant, read from TOML
@@ -89,10 +89,6 @@ impl PendulumImagine {
 }
 
 impl Imagine for PendulumImagine {
-    fn observe(&self, wm: Tensor<2>) -> (Tensor<2>, Tensor<2>) {
-        (wm.clone(), wm)
-    }
-
     fn obs_std(&self, wm_std: Tensor<2>) -> Tensor<2> {
         wm_std
     }
@@ -102,8 +98,8 @@ impl Imagine for PendulumImagine {
         ctx: &GpuContext,
         state: &Tensor<2>,
         action: &Tensor<2>,
-        _next: &Tensor<2>,
-    ) -> Result<(Tensor<2>, Tensor<2>), FtError> {
+        next: &Tensor<2>,
+    ) -> Result<Judged, FtError> {
         let b = state.dims()[0];
         if self.env.as_ref().is_none_or(|e| e.num_envs != b) {
             self.env = Some(PendulumEnv::with_physics(ctx, b, &self.physics)?);
@@ -114,7 +110,12 @@ impl Imagine for PendulumImagine {
         let th: Vec<[f32; 2]> = s.chunks(3).map(|r| [r[1].atan2(r[0]), r[2]]).collect();
         let r = env.rewards(ctx, &th, &a)?;
         let dev = state.device();
-        Ok((host_tensor(r, 1, &dev), Tensor::zeros([b, 1], &dev)))
+        Ok(Judged {
+            obs: next.clone(),
+            privileged: next.clone(),
+            reward: host_tensor(r, 1, &dev),
+            terminated: Tensor::zeros([b, 1], &dev),
+        })
     }
 }
 
@@ -212,37 +213,12 @@ pub fn pretrain_model(device: &Device, config: &WmConfig, dir: &Path) -> Result<
     Ok(trainer.model)
 }
 
-/// A fresh world model (SSRL, `--wm none`): random weights, statistics of the first fit.
+/// A fresh pendulum world model (SSRL, `--wm none`).
 pub fn fresh_model(device: &Device, config: &WmConfig) -> Result<WorldModel, FtError> {
-    let dims = PendulumKnown::dims();
     let spec = (config.model == ModelKind::Physics)
         .then(|| known_physics(&PendulumPhysics::default()).map(KnownModel::from))
         .transpose()?;
-    let out = if config.model == ModelKind::Physics { dims.force } else { dims.state };
-    let scaling = crate::wm::model::Scaling {
-        input_mean: vec![0.0; dims.state + dims.action],
-        input_std: vec![1.0; dims.state + dims.action],
-        output_mean: vec![0.0; out],
-        output_std: vec![1.0; out],
-    };
-    Ok(WorldModel::new(config.clone(), dims, scaling, spec, device)?)
-}
-
-/// The learner a finetuning run starts from, and the pretraining run's training config: the
-/// checkpoint of `policy_dir`, or for SSRL fresh networks of its sizes and settings.
-pub fn start_learner(
-    method: Method,
-    policy_dir: &Path,
-    dims: (usize, usize, usize),
-    device: &Device,
-) -> Result<(Learner, TrainConfig), FtError> {
-    let st = checkpoint::read_state(policy_dir).map_err(crate::rl::RlError::from)?;
-    let learner = if method == Method::Ssrl {
-        Learner::new(st.config.sac.clone(), dims, device, st.config.normalize)
-    } else {
-        checkpoint::load(policy_dir, dims, device).map_err(crate::rl::RlError::from)?.0
-    };
-    Ok((learner, st.config))
+    super::run::fresh_model(device, config, PendulumKnown::dims(), spec)
 }
 
 /// Finetune in `target` with `method` for `config.epochs` epochs: the policy of
@@ -259,7 +235,7 @@ pub fn finetune(
     mut on_epoch: impl FnMut(&EpochReport) -> bool,
 ) -> Result<(crate::rl::EvalReport, Vec<EpochReport>), FtError> {
     let env = PendulumEnv::with_physics(ctx, 1, target)?;
-    let (learner, _) = start_learner(method, policy_dir, env.dims(), device)?;
+    let (learner, _) = super::run::start_learner(method, policy_dir, env.dims(), device)?;
     let collector = EnvCollector::new(ctx, env, config.seed as u32 ^ 0x7a9)?;
     let eval_env = PendulumEnv::with_physics(ctx, config.eval_envs, target)?;
     let mut ft = Finetuner::new(

@@ -14,24 +14,24 @@ use crate::rl::{Batch, Learner};
 use crate::wm::model::WorldModel;
 
 use super::FtError;
+pub use super::judge::Judged;
 
-/// What a rollout needs of the task: the observation of a world-model state, the noise map
-/// and reward and termination by the task's own code.
+/// What a rollout needs of the task: the noise map, and the reached state's observation rows,
+/// reward and termination by the task's own code.
 pub trait Imagine {
-    /// Noise-free (actor observation, privileged observation) rows of world-model state rows.
-    fn observe(&self, wm: Tensor<2>) -> (Tensor<2>, Tensor<2>);
     /// The std of each actor-observation entry for world-model state std rows (the entries
     /// that get no noise are 0).
     fn obs_std(&self, wm_std: Tensor<2>) -> Tensor<2>;
-    /// Reward and terminated ([B, 1] each) of imagined transitions `state → next` under
-    /// `action`, computed by the code the task's env uses.
+    /// Imagined transitions `state → next` under `action` (world-model rows), judged by the
+    /// code the task's env uses: the noise-free actor and privileged rows of `next`, reward and
+    /// terminated ([B, 1] each).
     fn judge(
         &mut self,
         ctx: &GpuContext,
         state: &Tensor<2>,
         action: &Tensor<2>,
         next: &Tensor<2>,
-    ) -> Result<(Tensor<2>, Tensor<2>), FtError>;
+    ) -> Result<Judged, FtError>;
 }
 
 /// What one rollout did.
@@ -78,13 +78,17 @@ pub fn rollout<I: Imagine>(
     let b = s0.dims()[0];
     let (mut s, mut obs, mut pv) = (s0.clone(), o0.clone(), p0.clone());
     let mut parts = Vec::with_capacity(horizon);
+    let mut finite = Vec::with_capacity(horizon);
     let mut noise_std: Option<Tensor<1>> = None;
     for _ in 0..horizon {
         let a = learner.act_tensor(obs.clone(), true);
         let pred = model.predict(s.clone().to_device(plain), a.clone().to_device(plain), true)?;
         let next = pred.mean.to_device(&dev);
-        let (reward, terminated) = task.judge(ctx, &s, &a, &next)?;
-        let (clean, npv) = task.observe(next.clone());
+        let Judged { obs: clean, privileged: npv, reward, terminated } = task.judge(ctx, &s, &a, &next)?;
+        // The task writes non-finite entries of its rows as 0; a diverged prediction must not
+        // hide behind that.
+        let fin = finite_rows(&next);
+        finite.push(fin.clone().float());
         let nobs = if obs_noise {
             let std = task.obs_std(pred.logvar.mul_scalar(0.5).exp().to_device(&dev));
             let m = std.clone().mean();
@@ -107,7 +111,7 @@ pub fn rollout<I: Imagine>(
             terminated: terminated.clone(),
         };
         // Continue where the row is finite and not done; restart from the start otherwise.
-        let go = finite_rows(&next)
+        let go = fin
             .bool_and(finite_rows(&nobs))
             .bool_and(finite_rows(&row.reward))
             .bool_and(terminated.lower_elem(0.5));
@@ -122,7 +126,8 @@ pub fn rollout<I: Imagine>(
         .bool_and(finite_rows(&all.next_obs))
         .bool_and(finite_rows(&all.privileged))
         .bool_and(finite_rows(&all.next_privileged))
-        .bool_and(finite_rows(&all.reward));
+        .bool_and(finite_rows(&all.reward))
+        .bool_and(Tensor::cat(finite, 0).greater_elem(0.5));
     // As f32: a bool tensor's element type differs between backends (u8, u32).
     let ok: Vec<bool> =
         ok.float().into_data().convert::<f32>().try_to_vec::<f32>()?.iter().map(|&x| x != 0.0).collect();

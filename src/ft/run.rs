@@ -17,7 +17,7 @@ use crate::envs::BatchEnv;
 use crate::gpu::GpuContext;
 use crate::rl::{Batch, EvalReport, Learner, Losses, Replay, evaluate};
 use crate::wm::KnownModel;
-use crate::wm::model::WorldModel;
+use crate::wm::model::{ModelKind, WmConfig, WorldModel};
 use crate::wm::train::{Shuffler, Trainer, WmData, fit_scaling};
 
 use super::FtError;
@@ -413,4 +413,39 @@ impl<C: Collector, I: Imagine, E: BatchEnv> Finetuner<C, I, E> {
         self.epoch += 1;
         Ok(report)
     }
+}
+
+/// A fresh world model (SSRL, `--wm none`) of `dims` with the known physics `spec` (a physics
+/// model) or none (an ensemble): random weights, identity statistics until the first fit.
+pub fn fresh_model(
+    device: &Device,
+    config: &WmConfig,
+    dims: crate::wm::model::WmDims,
+    spec: Option<crate::wm::KnownModel>,
+) -> Result<WorldModel, FtError> {
+    let out = if config.model == ModelKind::Physics { dims.force } else { dims.state };
+    let scaling = crate::wm::model::Scaling {
+        input_mean: vec![0.0; dims.state + dims.action],
+        input_std: vec![1.0; dims.state + dims.action],
+        output_mean: vec![0.0; out],
+        output_std: vec![1.0; out],
+    };
+    Ok(WorldModel::new(config.clone(), dims, scaling, spec, device)?)
+}
+
+/// The learner a finetuning run starts from, and the pretraining run's training config: the
+/// checkpoint of `policy_dir`, or for SSRL fresh networks of its sizes and settings.
+pub fn start_learner(
+    method: Method,
+    policy_dir: &std::path::Path,
+    dims: (usize, usize, usize),
+    device: &Device,
+) -> Result<(Learner, crate::rl::TrainConfig), FtError> {
+    let st = crate::rl::checkpoint::read_state(policy_dir).map_err(crate::rl::RlError::from)?;
+    let learner = if method == Method::Ssrl {
+        Learner::new(st.config.sac.clone(), dims, device, st.config.normalize)
+    } else {
+        crate::rl::checkpoint::load(policy_dir, dims, device).map_err(crate::rl::RlError::from)?.0
+    };
+    Ok((learner, st.config))
 }

@@ -46,6 +46,10 @@ pub struct EvalReport {
     /// tasks without a velocity command.
     pub lin_vel_error: Option<f64>,
     pub ang_vel_error: Option<f64>,
+    /// Mean over all evaluated steps of the base's forward velocity v_x (body frame, m/s);
+    /// None for tasks without a velocity command.
+    #[serde(default)]
+    pub mean_forward_speed: Option<f64>,
 }
 
 /// Deterministic (mean) actions over every env of `env` from `seed` until each has finished one
@@ -65,7 +69,7 @@ pub fn evaluate<E: BatchEnv>(
     let mut len = vec![0usize; n];
     let mut open = vec![true; n];
     let mut terminated = 0usize;
-    let (mut err, mut steps) = ([0.0f64; 2], 0usize);
+    let (mut err, mut steps) = ([0.0f64; 3], 0usize);
     let mut tracked = false;
     for _ in 0..max_steps {
         let a = learner.act(obs, o, false);
@@ -81,6 +85,7 @@ pub fn evaluate<E: BatchEnv>(
                 tracked = true;
                 err[0] += t[e][0];
                 err[1] += t[e][1];
+                err[2] += t[e][2];
                 steps += 1;
             }
             if r.terminated[e] != 0.0 || r.truncated[e] != 0.0 {
@@ -101,6 +106,7 @@ pub fn evaluate<E: BatchEnv>(
         terminated_fraction: terminated as f64 / n as f64,
         lin_vel_error: per(err[0]),
         ang_vel_error: per(err[1]),
+        mean_forward_speed: per(err[2]),
     })
 }
 

@@ -502,5 +502,7 @@ fn velocity_tracking_error_reads_command_and_base_velocity_of_every_layout() {
         assert!((t[0][0] - 0.13f64.sqrt()).abs() < 2e-4, "{name}: linear error {}", t[0][0]);
         assert!(t[0][1].abs() < 2e-4, "{name}: angular error {}", t[0][1]);
         assert!((t[1][1] - 0.3).abs() < 2e-4, "{name}: yaw-rate error {}", t[1][1]);
+        // The forward speed is the body-frame v_x (the base is upright and unrotated here).
+        assert!((t[0][2] - 0.3).abs() < 2e-4 && t[1][2].abs() < 2e-4, "{name}: forward speed {t:?}");
     }
 }

@@ -294,3 +294,67 @@ fn finetune_through_the_bridge_with_a_process_playing_the_robot() {
     let (ok, _, err) = run(&mut c);
     assert!(!ok && err.contains("batch_000000/batch.json") && err.contains("not a batch record"), "{err}");
 }
+
+/// T1 end to end through the binary (issue 12 must-show 3, CI-sized): a short
+/// `t1-lowdim-sim-finetune` pretraining run with its transition log, a world model trained on
+/// the log, then `lift finetune` in the shipped sim-to-sim target at `--speed 0.6`: metrics per
+/// epoch with imagined rows judged by the target task's kernel, the forward speed of the
+/// evaluation, the target's settings recorded, and a resumed epoch. A pendulum policy is
+/// refused by the humanoid target.
+#[test]
+fn t1_finetunes_in_the_sim_to_sim_target_end_to_end() {
+    if crate::gpu!().is_none() {
+        return;
+    }
+    let dir = scratch("ft_cli", "t1");
+    let (policy, log, wm) = (dir.join("policy"), dir.join("log"), dir.join("wm"));
+    run_ok(
+        lift()
+            .args(["pretrain", "--task", "t1-lowdim-sim-finetune", "--steps", "1024", "--envs", "16"])
+            .args(["--eval-every", "0", "--eval-envs", "2", "--out"])
+            .arg(&policy)
+            .arg("--log-transitions")
+            .arg(&log),
+    );
+    let wm_cfg = dir.join("wm.toml");
+    std::fs::write(&wm_cfg, WM_CONFIG).unwrap();
+    run_ok(
+        lift().args(["wm", "train", "--data"]).arg(&log).arg("--out").arg(&wm).arg("--config").arg(&wm_cfg),
+    );
+    let cfg = dir.join("ft.toml");
+    std::fs::write(&cfg, format!("{FT_CONFIG}prefill_steps = 200\nsteps_per_epoch = 100\n")).unwrap();
+    let out = dir.join("ft");
+    let target = Path::new("t1-sim-to-sim");
+    let mut c = finetune_to(&policy, &wm, &out, &cfg, "2", target);
+    c.args(["--speed", "0.6"]);
+    let stdout = run_ok(&mut c);
+    let summary: serde_json::Value = serde_json::from_str(stdout.trim().lines().last().unwrap()).unwrap();
+    assert_eq!(summary["target"], "t1-sim-to-sim");
+    let lines = metrics(&out);
+    assert_eq!(lines.len(), 2);
+    for (e, m) in lines.iter().enumerate() {
+        assert_eq!(m["epoch"], e as u64);
+        assert!(m["rollout"]["rows"].as_u64().unwrap() > 0, "epoch {e}: no imagined rows kept: {m}");
+        let v = m["eval"]["mean_forward_speed"].as_f64().expect("forward speed");
+        assert!(v.is_finite() && v.abs() < 5.0, "{v}");
+        assert!(m["rollout_steps_per_s"].as_f64().unwrap() > 0.0);
+    }
+    // env steps: prefill 200 + 100 per epoch.
+    assert_eq!(lines[1]["env_steps"], 400);
+    let rc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("config.json")).unwrap()).unwrap();
+    let task = &rc["target"]["humanoid"]["task"];
+    assert_eq!(task["fixed_command"], serde_json::json!([0.6, 0.0, 0.0]));
+    assert_eq!(task["robot"], "t1_12dof_box");
+    assert_eq!(rc["target"]["humanoid"]["sim"]["impedance"], 0.9);
+    // Resume for one more epoch: the env steps continue.
+    run_ok(lift().args(["finetune", "--epochs", "3", "--resume"]).arg(&out));
+    let lines = metrics(&out);
+    assert_eq!(lines.len(), 3);
+    assert_eq!(lines[2]["env_steps"], 500);
+    // A pendulum policy in the humanoid target.
+    let pend = dir.join("pend");
+    let (pp, pwm) = sources(&pend);
+    let (ok, _, err) = run(&mut finetune_to(&pp, &pwm, &dir.join("bad"), &cfg, "1", target));
+    assert!(!ok && err.contains("--policy") && err.contains("t1-lowdim-sim-finetune"), "{err}");
+}

@@ -153,9 +153,6 @@ fn known_physics_with_the_true_residual_tracks_the_target_over_20_steps() {
 struct Terminating(lift::ft::pendulum::PendulumImagine);
 
 impl lift::ft::Imagine for Terminating {
-    fn observe(&self, wm: Tensor<2>) -> (Tensor<2>, Tensor<2>) {
-        self.0.observe(wm)
-    }
     fn obs_std(&self, s: Tensor<2>) -> Tensor<2> {
         self.0.obs_std(s)
     }
@@ -165,10 +162,10 @@ impl lift::ft::Imagine for Terminating {
         state: &Tensor<2>,
         action: &Tensor<2>,
         next: &Tensor<2>,
-    ) -> Result<(Tensor<2>, Tensor<2>), lift::ft::FtError> {
-        let (r, _) = self.0.judge(ctx, state, action, next)?;
+    ) -> Result<lift::ft::Judged, lift::ft::FtError> {
+        let j = self.0.judge(ctx, state, action, next)?;
         let done = next.clone().narrow(1, 2, 1).abs().greater_elem(1.5).float();
-        Ok((r, done))
+        Ok(lift::ft::Judged { terminated: done, ..j })
     }
 }
 
