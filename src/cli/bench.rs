@@ -122,6 +122,10 @@ pub enum BenchCommand {
         /// Backend: auto (wgpu on a GPU, flex on the CPU adapter), wgpu, flex.
         #[arg(long, default_value = "auto")]
         backend: String,
+        /// A humanoid finetuning target (`t1-sim-to-sim` or a file): T1's networks and known
+        /// physics, rewards by the target task's kernel (default: the pendulum system).
+        #[arg(long)]
+        target: Option<String>,
     },
     /// Simulator env-steps/s and physics-steps/s for a robot at several env counts.
     Sim {
@@ -310,12 +314,32 @@ pub fn run(adapter: &str, cmd: BenchCommand) -> Result<()> {
             Ok(())
         }
         BenchCommand::Env { task, envs, steps, reps } => env::bench(adapter, &task, &envs, steps, reps),
-        BenchCommand::Rollout { starts, horizon, hidden, reps, warmup, backend } => {
+        BenchCommand::Rollout { starts, horizon, hidden, reps, warmup, backend, target } => {
             let ctx = context(adapter)?;
             let backend = TrainBackend::resolve(backend.parse().context("--backend")?, &ctx);
             let device = ctx.train_device(backend)?;
-            let r = lift::ft::bench::bench_rollout(&ctx, &device, starts, horizon, &hidden, reps, warmup)
-                .context("--starts, --horizon, --hidden, --reps")?;
+            let flags = "--starts, --horizon, --hidden, --reps";
+            let r = match target {
+                None => lift::ft::bench::bench_rollout(&ctx, &device, starts, horizon, &hidden, reps, warmup)
+                    .context(flags)?,
+                Some(name) => {
+                    let lift::ft::target::Target::Humanoid(t) =
+                        lift::ft::target::Target::load(&name).context("--target")?
+                    else {
+                        bail!(
+                            "--target {name}: a pendulum target; the pendulum bench is the default (drop --target)"
+                        );
+                    };
+                    let src = lift::envs::TaskConfig::preset(&t.base_task).context("--target")?;
+                    let sim = lift::envs::VecEnv::default_sim(&src);
+                    let (known, step) =
+                        lift::ft::humanoid::source_physics(&ctx, &src, &sim, backend == TrainBackend::Wgpu)?;
+                    lift::ft::bench::bench_rollout_humanoid(
+                        &ctx, &device, &t, known, step, starts, horizon, &hidden, reps, warmup,
+                    )
+                    .context(flags)?
+                }
+            };
             eprintln!(
                 "rollout of {} starts × H {} on {backend} ({}): {:.1} ms, {:.0} imagined transitions/s",
                 r.starts,

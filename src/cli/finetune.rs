@@ -21,7 +21,7 @@ use lift::gpu::TrainBackend;
 use lift::rl::{Learner, Overrides, RunConfig, checkpoint};
 use lift::sim::SimConfig;
 use lift::wm::model::{ModelKind, WmConfig};
-use lift::wm::{KnownModel, RowStep, StepSpec};
+use lift::wm::{KnownModel, RowStep};
 
 use super::{context, write_atomic};
 
@@ -244,15 +244,10 @@ fn known_of(rc: &FtRunConfig, ctx: &lift::gpu::GpuContext) -> Result<(KnownModel
     match &rc.source {
         None => Ok((KnownModel::from(known_physics(&PendulumPhysics::default())?), None)),
         Some((task, sim)) => {
-            let model = lift::robot::RobotModel::load(&task.robot)
-                .with_context(|| format!("robot {}", task.robot))?;
-            let step =
-                Arc::new(RowStep::new(task, &model, sim).with_context(|| format!("task `{}`", task.name))?);
-            let spec = match rc.backend {
-                TrainBackend::Wgpu => StepSpec::with_gpu(step.clone(), ctx)?,
-                _ => StepSpec::cpu(step.clone()),
-            };
-            Ok((spec.into(), Some(step)))
+            let (known, step) =
+                lift::ft::humanoid::source_physics(ctx, task, sim, rc.backend == TrainBackend::Wgpu)
+                    .with_context(|| format!("task `{}`", task.name))?;
+            Ok((known, Some(step)))
         }
     }
 }

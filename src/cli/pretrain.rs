@@ -63,7 +63,10 @@ pub struct PretrainArgs {
 /// One line for an evaluation report.
 pub fn eval_line(r: &EvalReport) -> String {
     let track = match (r.lin_vel_error, r.ang_vel_error) {
-        (Some(l), Some(a)) => format!(", tracking error |v_xy| {l:.3} m/s, |ω_z| {a:.3} rad/s"),
+        (Some(l), Some(a)) => format!(
+            ", tracking error |v_xy| {l:.3} m/s, |ω_z| {a:.3} rad/s, forward speed {:.3} m/s",
+            r.mean_forward_speed.unwrap_or(f64::NAN)
+        ),
         _ => String::new(),
     };
     format!(
@@ -252,6 +255,13 @@ pub struct EvalArgs {
     /// Evaluate on another task with the same sizes (default: the run's own task and settings).
     #[arg(long)]
     task: Option<String>,
+    /// Evaluate in a finetuning target instead (a shipped name such as `t1-sim-to-sim`, or a
+    /// target TOML file): the gap a target opens, before any finetuning.
+    #[arg(long, conflicts_with = "task")]
+    target: Option<String>,
+    /// The target's commanded forward speed (m/s; default: the target file's).
+    #[arg(long, requires = "target")]
+    speed: Option<f64>,
     /// Training backend for the networks (as pretrain's --backend).
     #[arg(long, default_value = "auto")]
     backend: String,
@@ -267,10 +277,40 @@ pub fn eval(adapter: &str, args: EvalArgs) -> Result<()> {
     let st = checkpoint::read_state(&args.run).with_context(at)?;
     let (_, saved) = RunDir::open(&args.run).with_context(at)?;
     let name = args.task.clone().unwrap_or_else(|| saved.task.clone());
-    let (task, sim) = if name == saved.task {
-        (saved.task_config, saved.sim)
-    } else {
-        task_settings(&name, None).with_context(|| format!("--task {name}"))?
+    let mut pendulum = lift::envs::pendulum::PendulumPhysics::default();
+    let (task, sim) = match &args.target {
+        Some(t) => match lift::ft::target::Target::load(t).context("--target")? {
+            lift::ft::target::Target::Humanoid(mut h) => {
+                if h.base_task != saved.task {
+                    bail!(
+                        "--target {t}: finetunes `{}` policies; --run {} is a `{}` run",
+                        h.base_task,
+                        args.run.display(),
+                        saved.task
+                    );
+                }
+                if let Some(v) = args.speed {
+                    h = h.with_speed(v).context("--speed")?;
+                }
+                (Some(h.task), h.sim)
+            }
+            lift::ft::target::Target::Pendulum(p) => {
+                if saved.task != "pendulum" {
+                    bail!(
+                        "--target {t}: a pendulum target; --run {} is a `{}` run",
+                        args.run.display(),
+                        saved.task
+                    );
+                }
+                if args.speed.is_some() {
+                    bail!("--speed: the pendulum target has no velocity command");
+                }
+                pendulum = p.pendulum;
+                (None, saved.sim)
+            }
+        },
+        None if name == saved.task => (saved.task_config, saved.sim),
+        None => task_settings(&name, None).with_context(|| format!("--task {name}"))?,
     };
     let ctx = context(adapter)?;
     let backend = TrainBackend::resolve(args.backend.parse().with_context(|| "--backend")?, &ctx);
@@ -278,7 +318,7 @@ pub fn eval(adapter: &str, args: EvalArgs) -> Result<()> {
     let envs = || format!("--envs {}", args.envs);
     let report = match task {
         None => {
-            let mut env = PendulumEnv::new(&ctx, args.envs).with_context(envs)?;
+            let mut env = PendulumEnv::with_physics(&ctx, args.envs, &pendulum).with_context(envs)?;
             let (learner, _) = checkpoint::load(&args.run, env.dims(), &device).with_context(at)?;
             evaluate(&ctx, &learner, &mut env, args.seed, 200)?
         }
@@ -292,7 +332,7 @@ pub fn eval(adapter: &str, args: EvalArgs) -> Result<()> {
     eprintln!("{}", eval_line(&report));
     println!(
         "{}",
-        serde_json::json!({ "run": args.run, "task": name, "env_steps_trained": st.env_steps,
+        serde_json::json!({ "run": args.run, "task": name, "target": args.target, "env_steps_trained": st.env_steps,
             "updates": st.updates, "eval": report })
     );
     Ok(())

@@ -15,6 +15,25 @@ use super::judge::{Judge, Judged};
 use super::rollout::Imagine;
 use super::target::HumanoidTarget;
 
+/// The world model's known physics of a humanoid source task: its row step under the task's
+/// settings `task` and simulator `sim` (the pretraining run's), and the operation on the
+/// training backend (`on_gpu`: with the device kernels compiled on `ctx`).
+pub fn source_physics(
+    ctx: &GpuContext,
+    task: &crate::envs::TaskConfig,
+    sim: &crate::sim::SimConfig,
+    on_gpu: bool,
+) -> Result<(crate::wm::KnownModel, Arc<RowStep>), FtError> {
+    let model = crate::robot::RobotModel::load(&task.robot).map_err(crate::envs::EnvError::from)?;
+    let step = Arc::new(RowStep::new(task, &model, sim)?);
+    let spec = if on_gpu {
+        crate::wm::StepSpec::with_gpu(step.clone(), ctx)?
+    } else {
+        crate::wm::StepSpec::cpu(step.clone())
+    };
+    Ok((spec.into(), step))
+}
+
 /// The actor-row fields that get the predicted σ as noise (TASKS_REFERENCE.md §4 item 5: the
 /// gravity, ω, q and q̇ blocks), with the keys of their copies in the world-model row.
 pub const NOISED_FIELDS: [(&str, &str); 4] = [

@@ -321,6 +321,18 @@ fn t1_finetunes_in_the_sim_to_sim_target_end_to_end() {
     run_ok(
         lift().args(["wm", "train", "--data"]).arg(&log).arg("--out").arg(&wm).arg("--config").arg(&wm_cfg),
     );
+    // The gap before finetuning: `lift eval` of the policy in the target.
+    let e = run_ok(
+        lift()
+            .args(["eval", "--envs", "2", "--target", "t1-sim-to-sim", "--speed", "1.0", "--run"])
+            .arg(&policy),
+    );
+    let e: serde_json::Value = serde_json::from_str(e.trim().lines().last().unwrap()).unwrap();
+    assert_eq!(e["target"], "t1-sim-to-sim");
+    assert!(e["eval"]["mean_forward_speed"].as_f64().unwrap().is_finite());
+    let (ok, _, err) =
+        run(lift().args(["eval", "--envs", "2", "--target", "pendulum-damped", "--run"]).arg(&policy));
+    assert!(!ok && err.contains("--target pendulum-damped"), "{err}");
     let cfg = dir.join("ft.toml");
     std::fs::write(&cfg, format!("{FT_CONFIG}prefill_steps = 200\nsteps_per_epoch = 100\n")).unwrap();
     let out = dir.join("ft");
