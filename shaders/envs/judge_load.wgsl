@@ -11,12 +11,7 @@
 // The row bindings are read_write: burn pools tensors in shared buffers.
 //!include common/quat.wgsl
 
-struct WmParams {
-    batch: u32,
-    _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
-}
+//!include wm/params.wgsl
 
 @group(0) @binding(0) var<uniform> params: WmParams;
 @group(0) @binding(1) var<storage, read_write> state_in: array<f32>;

@@ -12,12 +12,7 @@
 //!include common/spatial.wgsl
 //!include wm/vjp.wgsl
 
-struct WmParams {
-    batch: u32,
-    _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
-}
+//!include wm/params.wgsl
 
 @group(0) @binding(0) var<uniform> params: WmParams;
 @group(0) @binding(1) var<storage, read> bodies: array<BodyParams>;

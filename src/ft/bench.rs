@@ -39,11 +39,7 @@ pub fn bench_rollout(
     reps: usize,
     warmup: usize,
 ) -> Result<RolloutBench, FtError> {
-    if starts == 0 || horizon == 0 || reps == 0 || model_hidden.is_empty() || model_hidden.contains(&0) {
-        return Err(FtError::Config(
-            "rollout bench: starts, horizon, reps and hidden widths must be positive".into(),
-        ));
-    }
+    check_sizes(starts, horizon, reps, model_hidden)?;
     let sac = PendulumRun::default().train.sac;
     let actor_hidden = sac.actor_hidden.clone();
     let learner = Learner::new(sac, (3, 3, 1), device, false);
@@ -72,6 +68,15 @@ pub fn bench_rollout(
         warmup,
     )?;
     Ok(summarize("pendulum", starts, horizon, model_hidden, actor_hidden, times))
+}
+
+fn check_sizes(starts: usize, horizon: usize, reps: usize, hidden: &[usize]) -> Result<(), FtError> {
+    if starts == 0 || horizon == 0 || reps == 0 || hidden.is_empty() || hidden.contains(&0) {
+        return Err(FtError::Config(
+            "rollout bench: starts, horizon, reps and hidden widths must be positive".into(),
+        ));
+    }
+    Ok(())
 }
 
 /// Seconds of each of `reps` rollouts after `warmup` untimed ones, each waited for.
@@ -143,11 +148,7 @@ pub fn bench_rollout_humanoid(
     warmup: usize,
 ) -> Result<RolloutBench, FtError> {
     use crate::envs::{BatchEnv, VecEnv};
-    if starts == 0 || horizon == 0 || reps == 0 || model_hidden.is_empty() || model_hidden.contains(&0) {
-        return Err(FtError::Config(
-            "rollout bench: starts, horizon, reps and hidden widths must be positive".into(),
-        ));
-    }
+    check_sizes(starts, horizon, reps, model_hidden)?;
     let mut env = VecEnv::with_sim(ctx, target.task.clone(), target.sim.clone(), starts)?;
     env.reset(ctx, 1)?;
     let (_, train) = crate::rl::presets::preset(&target.base_task)

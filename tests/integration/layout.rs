@@ -133,6 +133,7 @@ fn is_module(path: &str) -> bool {
         || path == "sim/model_sizes.wgsl"
         || path == "wm/vjp.wgsl"
         || path == "wm/common.wgsl"
+        || path == "wm/params.wgsl"
 }
 
 fn all_modules() -> Vec<(String, naga::Module)> {
