@@ -127,6 +127,24 @@ pub enum BenchCommand {
         #[arg(long)]
         target: Option<String>,
     },
+    /// Numeric soak: control steps under random and adversarial actions, every step checked
+    /// for non-finite values in the rows a learner stores; envs flagged by the simulator's
+    /// guard counted (docs/reliability.md).
+    Soak {
+        /// Comma-separated tasks (default: every task).
+        #[arg(long, value_delimiter = ',')]
+        tasks: Vec<String>,
+        #[arg(long, default_value_t = 4096)]
+        envs: usize,
+        /// Control steps per task and action mode.
+        #[arg(long, default_value_t = 1000)]
+        steps: usize,
+        /// Comma-separated action modes: random, saturated, alternating.
+        #[arg(long, default_value = "random,saturated,alternating", value_delimiter = ',')]
+        actions: Vec<String>,
+        #[arg(long, default_value_t = 1)]
+        seed: u32,
+    },
     /// Simulator env-steps/s and physics-steps/s for a robot at several env counts.
     Sim {
         /// Built-in robot or sidecar path.
@@ -314,6 +332,58 @@ pub fn run(adapter: &str, cmd: BenchCommand) -> Result<()> {
             Ok(())
         }
         BenchCommand::Env { task, envs, steps, reps } => env::bench(adapter, &task, &envs, steps, reps),
+        BenchCommand::Soak { tasks, envs, steps, actions, seed } => {
+            if envs == 0 || steps == 0 {
+                bail!("--envs and --steps must be >= 1");
+            }
+            let modes = actions
+                .iter()
+                .map(|a| a.parse::<lift::envs::soak::SoakActions>().map_err(anyhow::Error::msg))
+                .collect::<Result<Vec<_>>>()
+                .context("--actions")?;
+            let tasks: Vec<String> = if tasks.is_empty() {
+                lift::envs::TASKS.iter().map(|t| t.to_string()).collect()
+            } else {
+                tasks
+            };
+            let configs = tasks
+                .iter()
+                .map(|t| lift::envs::TaskConfig::preset(t).with_context(|| format!("--tasks {t}")))
+                .collect::<Result<Vec<_>>>()?;
+            let ctx = context(adapter)?;
+            let mut reports = Vec::new();
+            for config in &configs {
+                let sim = lift::envs::VecEnv::default_sim(config);
+                for &mode in &modes {
+                    let r = lift::envs::soak::soak(&ctx, config, &sim, envs, steps, mode, seed)
+                        .with_context(|| format!("--tasks {}", config.name))?;
+                    eprintln!(
+                        "{} {:?}: {} env-steps in {:.0} s, {} episodes, {} flagged env-steps, {} non-finite values",
+                        r.task,
+                        r.actions,
+                        r.env_steps,
+                        r.seconds,
+                        r.episodes,
+                        r.flagged_env_steps,
+                        r.nonfinite_values
+                    );
+                    reports.push(r);
+                }
+            }
+            let total: u64 = reports.iter().map(|r| r.env_steps).sum();
+            let nonfinite: u64 = reports.iter().map(|r| r.nonfinite_values).sum();
+            println!(
+                "{}",
+                serde_json::to_string_pretty(
+                    &serde_json::json!({ "bench": "soak", "adapter": ctx.summary.name,
+                    "env_steps": total, "nonfinite_values": nonfinite, "runs": reports })
+                )?
+            );
+            if nonfinite > 0 {
+                bail!("soak: {nonfinite} non-finite values reached the rows a learner stores");
+            }
+            Ok(())
+        }
         BenchCommand::Rollout { starts, horizon, hidden, reps, warmup, backend, target } => {
             let ctx = context(adapter)?;
             let backend = TrainBackend::resolve(backend.parse().context("--backend")?, &ctx);

@@ -17,8 +17,12 @@ use super::context;
 #[derive(Args, Debug, Clone)]
 pub struct PretrainArgs {
     /// Task: pendulum, or a humanoid task (`lift env list`).
-    #[arg(long)]
-    task: String,
+    #[arg(long, required_unless_present = "from_config")]
+    task: Option<String>,
+    /// Rerun a recorded run: every setting from its config.json (task, simulator, preset,
+    /// overrides, envs, steps, seed, evaluation), into --out.
+    #[arg(long, conflicts_with_all = ["task", "preset", "config", "resume", "envs", "seed"])]
+    from_config: Option<std::path::PathBuf>,
     /// Hyper-parameter preset (default: the task's own).
     #[arg(long)]
     preset: Option<String>,
@@ -181,6 +185,13 @@ fn run_on<E: BatchEnv>(
 /// The run's settings: a fresh run's from the preset, `--config` and the flags (its directory
 /// created), or a resumed run's own.
 fn open_run(args: &PretrainArgs, backend: TrainBackend, adapter: &str) -> Result<(RunDir, RunConfig)> {
+    if let Some(path) = &args.from_config {
+        let config = RunConfig::rerun(path, backend, adapter).context("--from-config")?;
+        let run =
+            RunDir::create(&args.out, &config).with_context(|| format!("--out {}", args.out.display()))?;
+        return Ok((run, config));
+    }
+    let task = args.task.as_deref().context("--task: required")?;
     if let Some(dir) = &args.resume {
         if args.config.is_some() || args.preset.is_some() {
             bail!(
@@ -188,7 +199,7 @@ fn open_run(args: &PretrainArgs, backend: TrainBackend, adapter: &str) -> Result
                 dir.display()
             );
         }
-        let (run, mut config) = RunDir::resume(dir, &args.task, args.envs, args.steps)
+        let (run, mut config) = RunDir::resume(dir, task, args.envs, args.steps)
             .with_context(|| format!("--resume {} (--task, --envs)", dir.display()))?;
         config.backend = backend;
         config.adapter = adapter.into();
@@ -196,7 +207,7 @@ fn open_run(args: &PretrainArgs, backend: TrainBackend, adapter: &str) -> Result
     }
     let overrides = args.config.as_deref().map(Overrides::load).transpose().context("--config")?;
     let req = RunRequest {
-        task: &args.task,
+        task,
         preset: args.preset.as_deref(),
         overrides: overrides.as_ref(),
         envs: args.envs,

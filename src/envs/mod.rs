@@ -8,6 +8,7 @@ pub mod layout;
 pub mod pendulum;
 pub mod reference;
 pub mod rng;
+pub mod soak;
 pub mod task;
 mod vec_env;
 mod vec_env_batch;

@@ -130,6 +130,18 @@ impl<T: Pod> GpuBuffer<T> {
     pub fn read(&self, ctx: &GpuContext) -> Result<Vec<T>, GpuError> {
         read_buffer(ctx, &self.buffer, 0, self.byte_size(), &self.label)
     }
+
+    /// Copy elements `start..start + len` back to the host (byte range 4-aligned for f32/u32).
+    pub fn read_range(&self, ctx: &GpuContext, start: usize, len: usize) -> Result<Vec<T>, GpuError> {
+        if len == 0 || start + len > self.len {
+            return Err(GpuError::Buffer {
+                label: self.label.clone(),
+                what: format!("read of {start}..{} from a buffer of {}", start + len, self.len),
+            });
+        }
+        let t = size_of::<T>() as u64;
+        read_buffer(ctx, &self.buffer, start as u64 * t, len as u64 * t, &self.label)
+    }
 }
 
 /// Read `size` bytes at `offset` of any COPY_SRC buffer back to the host as `T`s.

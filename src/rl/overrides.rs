@@ -23,6 +23,8 @@ pub struct Overrides {
     /// `[finetune]`: fields of `ft::FinetuneConfig` (`lift finetune`).
     pub finetune: Option<toml::Table>,
     pub envs: Option<usize>,
+    /// The file's text, as read (for the run's record).
+    pub text: String,
 }
 
 /// A bad override file: its path and what is wrong (the key, the table, the value).
@@ -41,6 +43,7 @@ impl Overrides {
     pub fn load(path: &Path) -> Result<Self, OverrideError> {
         let text = std::fs::read_to_string(path).map_err(|e| err(path, format!("cannot read: {e}")))?;
         let mut table: toml::Table = text.parse().map_err(|e| err(path, e))?;
+        let text = text.clone();
         let mut take = |key: &str| -> Result<Option<toml::Table>, OverrideError> {
             match table.remove(key) {
                 None => Ok(None),
@@ -61,7 +64,7 @@ impl Overrides {
                 format!("unknown key `{k}` (expected [train], [task], [sim], [wm], [finetune] or envs)"),
             ));
         }
-        Ok(Self { path: path.to_path_buf(), train, task, sim, wm, finetune, envs })
+        Ok(Self { path: path.to_path_buf(), train, task, sim, wm, finetune, envs, text })
     }
 
     /// `base` with the `[section]` keys of the file applied.

@@ -46,6 +46,66 @@ pub struct RunConfig {
     pub adapter: String,
     /// The `lift` version that started the run.
     pub lift_version: String,
+    /// The hyper-parameter preset the training settings started from (empty in runs made
+    /// before it was recorded).
+    #[serde(default)]
+    pub preset: String,
+    /// The override file given with `--config` (its path and text, already applied above).
+    #[serde(default)]
+    pub overrides: Option<RecordedOverrides>,
+    /// The source revision of the binary (`git rev-parse HEAD` of its source tree, `-dirty`
+    /// with uncommitted changes; None when the binary runs away from its source tree).
+    #[serde(default)]
+    pub git_revision: Option<String>,
+    /// The run's config.json this one was started from (`lift pretrain --from-config`).
+    #[serde(default)]
+    pub from_config: Option<PathBuf>,
+}
+
+/// An override file as a run recorded it.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RecordedOverrides {
+    pub path: PathBuf,
+    pub text: String,
+}
+
+/// A run's `config.json` at `path`, validated (envs, simulator and task settings); errors name
+/// the file and the field.
+pub fn read_config(path: &Path) -> Result<RunConfig, RunError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|source| RunError::Read { path: path.to_path_buf(), source })?;
+    let config: RunConfig =
+        serde_json::from_str(&text).map_err(|source| RunError::Parse { path: path.to_path_buf(), source })?;
+    let invalid = |field, what: String| RunError::Invalid { path: path.to_path_buf(), field, what };
+    if config.envs == 0 {
+        return Err(invalid("envs", "must be >= 1".into()));
+    }
+    config.sim.validate().map_err(|e| invalid("sim", e))?;
+    if let Some(t) = &config.task_config {
+        t.validate().map_err(|e| invalid("task_config", e.to_string()))?;
+    }
+    Ok(config)
+}
+
+/// The revision of the source tree this binary was built from, read when the run starts:
+/// `git rev-parse HEAD` in the crate's directory, with `-dirty` if `git status` reports
+/// changes. None without git or away from the source tree.
+pub fn git_revision() -> Option<String> {
+    let dir = env!("CARGO_MANIFEST_DIR");
+    let git = |args: &[&str]| {
+        std::process::Command::new("git")
+            .arg("-C")
+            .arg(dir)
+            .args(args)
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+    };
+    let rev = git(&["rev-parse", "HEAD"]).filter(|r| !r.is_empty())?;
+    let dirty = git(&["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty());
+    Some(if dirty { format!("{rev}-dirty") } else { rev })
 }
 
 /// What a fresh run asks for; `RunConfig::new` resolves it against the presets.
@@ -100,7 +160,25 @@ impl RunConfig {
             backend,
             adapter: adapter.into(),
             lift_version: env!("CARGO_PKG_VERSION").into(),
+            preset: name.into(),
+            overrides: req
+                .overrides
+                .map(|o| RecordedOverrides { path: o.path.clone(), text: o.text.clone() }),
+            git_revision: git_revision(),
+            from_config: None,
         })
+    }
+
+    /// The settings of a new run that repeats the run recorded in `path` (its config.json):
+    /// everything but what describes this start (adapter, backend, version, revision).
+    pub fn rerun(path: &Path, backend: TrainBackend, adapter: &str) -> Result<Self, RunError> {
+        let mut c = read_config(path)?;
+        c.backend = backend;
+        c.adapter = adapter.into();
+        c.lift_version = env!("CARGO_PKG_VERSION").into();
+        c.git_revision = git_revision();
+        c.from_config = Some(path.to_path_buf());
+        Ok(c)
     }
 
     /// Transitions the run collects in all.
@@ -265,20 +343,7 @@ impl RunDir {
 
     /// Read and check `config.json`.
     pub fn load_config(&self) -> Result<RunConfig, RunError> {
-        let path = self.config_path();
-        let text =
-            std::fs::read_to_string(&path).map_err(|source| RunError::Read { path: path.clone(), source })?;
-        let config: RunConfig =
-            serde_json::from_str(&text).map_err(|source| RunError::Parse { path: path.clone(), source })?;
-        let invalid = |field, what: String| RunError::Invalid { path: path.clone(), field, what };
-        if config.envs == 0 {
-            return Err(invalid("envs", "must be >= 1".into()));
-        }
-        config.sim.validate().map_err(|e| invalid("sim", e))?;
-        if let Some(t) = &config.task_config {
-            t.validate().map_err(|e| invalid("task_config", e.to_string()))?;
-        }
-        Ok(config)
+        read_config(&self.config_path())
     }
 
     /// `metrics.jsonl` opened for appending (created if missing), so the metrics of a resumed

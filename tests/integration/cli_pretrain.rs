@@ -129,3 +129,80 @@ fn a_bad_override_file_is_an_error_naming_file_and_key() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("missing") && err.contains("state.json"), "{err}");
 }
+
+/// Issue 15 item 6: a run's config.json records everything needed to rerun it (task and
+/// simulator settings, preset, the override file's path and text, envs, steps, seed, adapter,
+/// backend, version, source revision), and `lift pretrain --from-config` reruns it: the same
+/// settings, and on the same adapter the same learning curve.
+#[test]
+fn a_recorded_run_reruns_from_its_config_json() {
+    crate::support::ctx().expect("adapter");
+    let dir = scratch("rerun");
+    let cfg = dir.join("pend.toml");
+    std::fs::write(&cfg, "[train]\nupdates_per_step = 2\nmin_fill = 64\n").unwrap();
+    let (a, b) = (dir.join("a"), dir.join("b"));
+    run_ok(
+        lift()
+            .args(["pretrain", "--task", "pendulum", "--steps", "320", "--envs", "4", "--seed", "5"])
+            .args(["--eval-every", "0", "--eval-envs", "4", "--config"])
+            .arg(&cfg)
+            .arg("--out")
+            .arg(&a),
+    );
+    let read = |d: &std::path::Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(d.join("config.json")).unwrap()).unwrap()
+    };
+    let ca = read(&a);
+    assert_eq!(ca["preset"], "pendulum");
+    assert_eq!(ca["overrides"]["text"], "[train]\nupdates_per_step = 2\nmin_fill = 64\n");
+    assert_eq!(ca["train"]["updates_per_step"], 2);
+    assert!(ca["git_revision"].as_str().is_some_and(|r| r.len() >= 40), "{}", ca["git_revision"]);
+    run_ok(
+        lift()
+            .args(["pretrain", "--eval-every", "0", "--from-config"])
+            .arg(a.join("config.json"))
+            .arg("--out")
+            .arg(&b),
+    );
+    let cb = read(&b);
+    for key in ["task", "task_config", "sim", "train", "envs", "seed", "eval_envs", "preset", "overrides"] {
+        assert_eq!(ca[key], cb[key], "{key}");
+    }
+    assert_eq!(cb["from_config"], serde_json::json!(a.join("config.json")));
+    // Same adapter, same settings: the same collection, step by step, until the first update
+    // (at min_fill = 64 transitions), and the same numbers of steps and updates. After the
+    // updates start the curves differ in the fifth digit: flex training is not bitwise
+    // reproducible across processes (exact resume is item 2, not built).
+    let curve = |d: &std::path::Path| -> Vec<(u64, u64, f64)> {
+        metrics(d)
+            .iter()
+            .filter_map(|m| {
+                Some((
+                    m.get("env_steps")?.as_u64()?,
+                    m.get("updates")?.as_u64()?,
+                    m.get("mean_reward")?.as_f64()?,
+                ))
+            })
+            .collect()
+    };
+    let (xa, xb) = (curve(&a), curve(&b));
+    assert_eq!(xa.len(), 80);
+    let before = |x: &[(u64, u64, f64)]| x.iter().filter(|r| r.0 <= 64).cloned().collect::<Vec<_>>();
+    assert_eq!(before(&xa).len(), 16);
+    assert_eq!(before(&xa), before(&xb));
+    let counts = |x: &[(u64, u64, f64)]| x.iter().map(|r| (r.0, r.1)).collect::<Vec<_>>();
+    assert_eq!(counts(&xa), counts(&xb));
+    // --from-config with settings flags is refused; a missing file names it.
+    let (ok, _, err) = crate::support::run(
+        lift()
+            .args(["pretrain", "--task", "pendulum", "--from-config"])
+            .arg(a.join("config.json"))
+            .arg("--out")
+            .arg(dir.join("c")),
+    );
+    assert!(!ok && err.contains("--from-config"), "{err}");
+    let (ok, _, err) = crate::support::run(
+        lift().args(["pretrain", "--from-config"]).arg(dir.join("nope.json")).arg("--out").arg(dir.join("d")),
+    );
+    assert!(!ok && err.contains("nope.json"), "{err}");
+}

@@ -616,3 +616,26 @@ fn pd_targets_are_clipped_to_the_joint_range_when_asked() {
     }
     assert!(clipped_any, "no target left the joint range: the check clipped nothing");
 }
+
+/// The numeric soak (issue 15 item 5, `lift bench soak`): under random, saturated and
+/// alternating actions nothing non-finite reaches a stored row and episodes end and restart;
+/// with a speed bound the guard must trip (0.05 m/s or rad/s: any motion), the flagged
+/// env-steps are counted and the frozen envs' rows stay finite.
+#[test]
+fn the_soak_finds_no_nonfinite_rows_and_counts_what_the_guard_flags() {
+    use lift::envs::soak::{SoakActions, soak};
+    let Some(ctx) = crate::gpu!() else { return };
+    let config = TaskConfig::preset("t1-lowdim-joystick").unwrap();
+    let sim = VecEnv::default_sim(&config);
+    for mode in [SoakActions::Random, SoakActions::Saturated, SoakActions::Alternating] {
+        let r = soak(ctx, &config, &sim, 16, 80, mode, 3).unwrap();
+        assert_eq!(r.env_steps, 16 * 80);
+        assert_eq!(r.nonfinite_values, 0, "{mode:?}");
+        assert!(r.episodes > 0, "{mode:?}: no episode ended in 80 steps");
+        assert_eq!(r.flagged_env_steps, 0, "{mode:?}: the guard tripped at the default bound");
+    }
+    let tight = lift::sim::SimConfig { max_speed: 0.05, ..sim };
+    let r = soak(ctx, &config, &tight, 16, 10, SoakActions::Saturated, 3).unwrap();
+    assert!(r.flagged_env_steps > 0, "the guard did not trip at 0.05: {r:?}");
+    assert_eq!(r.nonfinite_values, 0);
+}
