@@ -52,6 +52,8 @@ pub struct HumanoidImagine {
     judge: Option<Judge>,
     /// [wm_dim][obs_dim] 0/1: world-model entry i is actor entry j's noise std.
     select: Vec<f32>,
+    /// `select` as a tensor on the training device, uploaded at the first rollout step.
+    select_tensor: std::cell::OnceCell<Tensor<2>>,
     wm_dim: usize,
     obs_dim: usize,
 }
@@ -83,16 +85,18 @@ impl HumanoidImagine {
                 select[(wo + i) * obs_dim + ao + i] = 1.0;
             }
         }
-        Ok(Self { target: target.clone(), step, judge: None, select, wm_dim, obs_dim })
+        let select_tensor = std::cell::OnceCell::new();
+        Ok(Self { target: target.clone(), step, judge: None, select, select_tensor, wm_dim, obs_dim })
     }
 }
 
 impl Imagine for HumanoidImagine {
     fn obs_std(&self, wm_std: Tensor<2>) -> Tensor<2> {
-        let dev = wm_std.device();
-        let s =
-            Tensor::<2>::from_data(TensorData::new(self.select.clone(), [self.wm_dim, self.obs_dim]), &dev);
-        wm_std.matmul(s)
+        let s = self.select_tensor.get_or_init(|| {
+            let data = TensorData::new(self.select.clone(), [self.wm_dim, self.obs_dim]);
+            Tensor::<2>::from_data(data, &wm_std.device())
+        });
+        wm_std.matmul(s.clone())
     }
 
     fn judge(
