@@ -6,6 +6,7 @@
 pub mod bench;
 pub mod envs;
 pub mod ft;
+pub mod fuzz;
 pub mod gpu;
 pub mod io;
 pub mod nn;

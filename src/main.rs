@@ -4,8 +4,30 @@ mod cli;
 
 use std::process::ExitCode;
 
+/// Counts live heap bytes only while `lift bench fuzz` runs an input (a relaxed load per
+/// allocation otherwise), so the fuzzer can flag unbounded allocations.
+#[global_allocator]
+static ALLOC: lift::fuzz::CountingAlloc = lift::fuzz::CountingAlloc;
+
 fn main() -> ExitCode {
     quiet_mesa_wsi();
+    // A panic (a bug, or wgpu's reaction to a lost device or an allocation it cannot make)
+    // ends with one line saying what survives: every checkpoint, log chunk and metrics line
+    // is written beside its final name and renamed into place, so what was written is whole.
+    let report = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        report(info);
+        let what = info
+            .payload()
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| info.payload().downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "a panic".into());
+        eprintln!(
+            "error: lift stopped: {}; checkpoints, logs and metrics written so far are intact (--resume continues from the last checkpoint)",
+            lift::io::one_line(&what)
+        );
+    }));
     match cli::run() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

@@ -12,13 +12,13 @@ pub enum BenchCommand {
     /// Batched body-frame quaternion integration (the smoke kernel).
     Quat {
         /// Number of quaternions.
-        #[arg(long, default_value_t = 1 << 20)]
+        #[arg(long, default_value_t = 1 << 20, value_parser = super::count)]
         n: usize,
         /// Integration steps per dispatch.
         #[arg(long, default_value_t = 10)]
         steps: u32,
         /// Timed dispatches.
-        #[arg(long, default_value_t = 20)]
+        #[arg(long, default_value_t = 20, value_parser = super::count)]
         reps: usize,
     },
     /// Task env-steps/s (simulator + observations, rewards, resets) next to the bare simulator.
@@ -26,13 +26,13 @@ pub enum BenchCommand {
         /// Task name (`lift env list`).
         task: String,
         /// Comma-separated env counts.
-        #[arg(long, default_value = "1024", value_delimiter = ',')]
+        #[arg(long, default_value = "1024", value_delimiter = ',', value_parser = super::envs)]
         envs: Vec<usize>,
         /// Timed control steps per repetition.
-        #[arg(long, default_value_t = 50)]
+        #[arg(long, default_value_t = 50, value_parser = super::count)]
         steps: usize,
         /// Repetitions (task and simulator alternated; the fastest of each is reported).
-        #[arg(long, default_value_t = 5)]
+        #[arg(long, default_value_t = 5, value_parser = super::count)]
         reps: usize,
     },
     /// Seconds per AdamW update of a critic-sized MLP on each burn backend (backend choice).
@@ -40,18 +40,18 @@ pub enum BenchCommand {
         /// Comma-separated backends: wgpu, flex, ndarray.
         #[arg(long, default_value = "flex,ndarray", value_delimiter = ',')]
         backends: Vec<String>,
-        #[arg(long, default_value_t = 1024)]
+        #[arg(long, default_value_t = 1024, value_parser = super::envs)]
         batch: usize,
         /// Layer sizes, input first (default: the paper's critic on T1LowDim, 109 + 12 inputs).
-        #[arg(long, default_value = "121,1024,512,256,1", value_delimiter = ',')]
+        #[arg(long, default_value = "121,1024,512,256,1", value_delimiter = ',', value_parser = super::envs)]
         sizes: Vec<usize>,
-        #[arg(long, default_value_t = 20)]
+        #[arg(long, default_value_t = 20, value_parser = super::count)]
         updates: usize,
     },
     /// Full SAC gradient updates/s (critics, actor, α, targets) for a task's sizes.
     Sac {
         /// Minibatch rows.
-        #[arg(long, default_value_t = 1024)]
+        #[arg(long, default_value_t = 1024, value_parser = super::envs)]
         batch: usize,
         /// Networks: `paper` (actor 512-256-128, critics 1024-512-256) or comma-separated
         /// hidden sizes used for both, e.g. 256,256.
@@ -63,9 +63,9 @@ pub enum BenchCommand {
         /// Backend: auto (wgpu on a GPU, flex on the CPU adapter), wgpu, flex, ndarray.
         #[arg(long, default_value = "auto")]
         backend: String,
-        #[arg(long, default_value_t = 20)]
+        #[arg(long, default_value_t = 20, value_parser = super::count)]
         updates: usize,
-        #[arg(long, default_value_t = 3)]
+        #[arg(long, default_value_t = 3, value_parser = super::count_or_zero)]
         warmup: usize,
     },
     /// The training loop's data path per env step: host rows (read back, uploaded to burn's
@@ -73,9 +73,9 @@ pub enum BenchCommand {
     Datapath {
         #[arg(long, default_value = "t1-lowdim-joystick")]
         task: String,
-        #[arg(long, default_value_t = 1024)]
+        #[arg(long, default_value_t = 1024, value_parser = super::envs)]
         envs: usize,
-        #[arg(long, default_value_t = 50)]
+        #[arg(long, default_value_t = 50, value_parser = super::count)]
         steps: usize,
         /// Skip the device path (e.g. where burn's wgpu backend is not wanted on the adapter).
         #[arg(long)]
@@ -92,32 +92,32 @@ pub enum BenchCommand {
         /// Comma-separated backends: flex, wgpu.
         #[arg(long, default_value = "flex,wgpu", value_delimiter = ',')]
         backends: Vec<String>,
-        #[arg(long, default_value_t = 200)]
+        #[arg(long, default_value_t = 200, value_parser = super::envs)]
         batch: usize,
-        #[arg(long, default_value_t = 4)]
+        #[arg(long, default_value_t = 4, value_parser = super::count)]
         horizon: usize,
         /// Hidden widths (default: the paper's 4 × 400).
-        #[arg(long, default_value = "400,400,400,400", value_delimiter = ',')]
+        #[arg(long, default_value = "400,400,400,400", value_delimiter = ',', value_parser = super::envs)]
         hidden: Vec<usize>,
-        #[arg(long, default_value_t = 10)]
+        #[arg(long, default_value_t = 10, value_parser = super::count)]
         reps: usize,
-        #[arg(long, default_value_t = 2)]
+        #[arg(long, default_value_t = 2, value_parser = super::count_or_zero)]
         warmup: usize,
     },
     /// Imagined transitions/s of a finetuning rollout (actor, world model with its known
     /// physics, the task kernel's reward) on the pendulum system, fresh networks.
     Rollout {
         /// Start states per rollout (the paper's 400).
-        #[arg(long, default_value_t = 400)]
+        #[arg(long, default_value_t = 400, value_parser = super::envs)]
         starts: usize,
-        #[arg(long, default_value_t = 10)]
+        #[arg(long, default_value_t = 10, value_parser = super::count)]
         horizon: usize,
         /// World-model hidden widths (the paper's 4 × 400 by default).
-        #[arg(long, default_value = "400,400,400,400", value_delimiter = ',')]
+        #[arg(long, default_value = "400,400,400,400", value_delimiter = ',', value_parser = super::envs)]
         hidden: Vec<usize>,
-        #[arg(long, default_value_t = 5)]
+        #[arg(long, default_value_t = 5, value_parser = super::count)]
         reps: usize,
-        #[arg(long, default_value_t = 1)]
+        #[arg(long, default_value_t = 1, value_parser = super::count_or_zero)]
         warmup: usize,
         /// Backend: auto (wgpu on a GPU, flex on the CPU adapter), wgpu, flex.
         #[arg(long, default_value = "auto")]
@@ -134,10 +134,10 @@ pub enum BenchCommand {
         /// Comma-separated tasks (default: every task).
         #[arg(long, value_delimiter = ',')]
         tasks: Vec<String>,
-        #[arg(long, default_value_t = 4096)]
+        #[arg(long, default_value_t = 4096, value_parser = super::envs)]
         envs: usize,
         /// Control steps per task and action mode.
-        #[arg(long, default_value_t = 1000)]
+        #[arg(long, default_value_t = 1000, value_parser = super::count)]
         steps: usize,
         /// Comma-separated action modes: random, saturated, alternating.
         #[arg(long, default_value = "random,saturated,alternating", value_delimiter = ',')]
@@ -145,21 +145,47 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 1)]
         seed: u32,
     },
+    /// Fuzz every parser a user feeds (URDF, sidecar, override, target, config.json,
+    /// checkpoint state.json, transition-log manifest, .npy, states JSON) with seeded
+    /// structured mutations; fails on any panic, multi-line or file-less error, hang or huge
+    /// allocation (docs/reliability.md).
+    Fuzz {
+        /// Comma-separated targets (default: every target; `--list` names them).
+        #[arg(long, value_delimiter = ',')]
+        targets: Vec<String>,
+        /// Seconds per target.
+        #[arg(long, default_value_t = 10.0, value_parser = super::seconds)]
+        seconds: f64,
+        /// Executions per target at most.
+        #[arg(long, default_value_t = 1_000_000_000_000, value_parser = super::count)]
+        execs: usize,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Directory for the inputs of findings (and the scratch files).
+        #[arg(long, default_value = "fuzz-out")]
+        out: std::path::PathBuf,
+        /// List the targets and exit.
+        #[arg(long)]
+        list: bool,
+    },
     /// Simulator env-steps/s and physics-steps/s for a robot at several env counts.
     Sim {
         /// Built-in robot or sidecar path.
         robot: String,
         /// Comma-separated env counts.
-        #[arg(long, default_value = "1,64,1024,4096,8192", value_delimiter = ',')]
+        #[arg(long, default_value = "1,64,1024,4096,8192", value_delimiter = ',', value_parser = super::envs)]
         envs: Vec<usize>,
         /// Timed control steps per env count.
-        #[arg(long, default_value_t = 50)]
+        #[arg(long, default_value_t = 50, value_parser = super::count)]
         steps: usize,
     },
 }
 
 pub fn run(adapter: &str, cmd: BenchCommand) -> Result<()> {
     match cmd {
+        BenchCommand::Fuzz { targets, seconds, execs, seed, out, list } => {
+            fuzz(&targets, seconds, execs, seed, &out, list)
+        }
         BenchCommand::Quat { n, steps, reps } => {
             if n == 0 || reps == 0 || steps == 0 {
                 bail!("--n, --steps and --reps must be positive");
@@ -427,4 +453,71 @@ pub fn run(adapter: &str, cmd: BenchCommand) -> Result<()> {
             Ok(())
         }
     }
+}
+
+fn fuzz(
+    names: &[String],
+    seconds: f64,
+    execs: usize,
+    seed: u64,
+    out: &std::path::Path,
+    list: bool,
+) -> Result<()> {
+    if !(seconds > 0.0 && seconds.is_finite()) {
+        bail!("--seconds must be a positive number of seconds, got {seconds}");
+    }
+    if execs == 0 {
+        bail!("--execs must be >= 1");
+    }
+    let scratch = out.join("scratch");
+    let all = lift::fuzz::targets(&scratch);
+    if list {
+        for t in &all {
+            println!("{:<12} {} ({} seeds)", t.name, t.what, t.seeds.len());
+        }
+        return Ok(());
+    }
+    for n in names {
+        if !all.iter().any(|t| t.name == n) {
+            let known: Vec<&str> = all.iter().map(|t| t.name).collect();
+            bail!("--targets: unknown target `{n}` (known: {})", known.join(", "));
+        }
+    }
+    let chosen: Vec<_> =
+        all.iter().filter(|t| names.is_empty() || names.iter().any(|n| n == t.name)).collect();
+    let budget = lift::fuzz::Budget { execs, seconds };
+    let mut reports = Vec::new();
+    for t in chosen {
+        let r = lift::fuzz::fuzz(t, budget, seed, &scratch);
+        eprintln!(
+            "{:<12} {:>8} execs in {:>5.1} s ({:>7.0}/s): {} accepted, {} rejected, {} findings, slowest {:.1} ms, peak {}",
+            r.target,
+            r.execs,
+            r.seconds,
+            r.execs as f64 / r.seconds.max(1e-9),
+            r.accepted,
+            r.rejected,
+            r.findings,
+            r.slowest_ms,
+            r.peak_alloc_bytes
+                .map_or("not counted".into(), |b| format!("{:.1} MiB", b as f64 / (1 << 20) as f64))
+        );
+        for f in &r.examples {
+            eprintln!("  {:?}: {}", f.kind, f.message.lines().next().unwrap_or(""));
+        }
+        reports.push(r);
+    }
+    let findings: usize = reports.iter().map(|r| r.findings).sum();
+    let saved = lift::fuzz::save_findings(&reports, &out.join("findings")).context("--out")?;
+    let execs: usize = reports.iter().map(|r| r.execs).sum();
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&serde_json::json!({ "bench": "fuzz", "seed": seed, "execs": execs,
+            "findings": findings, "allocations_counted": lift::fuzz::allocations_tracked(),
+            "saved": saved, "targets": reports }))?
+    );
+    if findings > 0 {
+        bail!("fuzz: {findings} findings (inputs under {})", out.join("findings").display());
+    }
+    Ok(())
 }

@@ -22,9 +22,9 @@ pub enum EnvCommand {
     Rollout {
         /// Task name (`lift env list`).
         task: String,
-        #[arg(long, default_value_t = 16)]
+        #[arg(long, default_value_t = 16, value_parser = super::envs)]
         envs: usize,
-        #[arg(long, default_value_t = 100)]
+        #[arg(long, default_value_t = 100, value_parser = super::count)]
         steps: usize,
         /// zero (all-zero actions: the default pose) or random (uniform in [−1, 1]).
         #[arg(long, default_value = "zero")]
@@ -32,7 +32,7 @@ pub enum EnvCommand {
         #[arg(long, default_value_t = 0)]
         seed: u32,
         /// Comma-separated envs to record (default: env 0).
-        #[arg(long, default_value = "0", value_delimiter = ',')]
+        #[arg(long, default_value = "0", value_delimiter = ',', value_parser = super::count_or_zero)]
         record: Vec<usize>,
         /// Record no env (only the summary: episodes, mean episode length, mean reward).
         #[arg(long)]

@@ -48,7 +48,7 @@ pub struct FinetuneArgs {
     #[arg(long)]
     seed: Option<u64>,
     /// Epochs to run in total (default: the config's).
-    #[arg(long)]
+    #[arg(long, value_parser = super::count)]
     epochs: Option<usize>,
     /// TOML file with a [finetune] table (`ft::FinetuneConfig` fields) and a [wm] table for a
     /// fresh model.
@@ -65,7 +65,7 @@ pub struct FinetuneArgs {
     #[arg(long)]
     bridge: Option<PathBuf>,
     /// Seconds to wait for the robot's transitions before giving up.
-    #[arg(long, default_value_t = 600.0)]
+    #[arg(long, default_value_t = 600.0, value_parser = super::seconds)]
     bridge_timeout: f64,
     /// Training backend: auto (wgpu on a GPU, flex on the CPU adapter), wgpu or flex.
     #[arg(long, default_value = "auto")]
@@ -82,13 +82,13 @@ pub struct RobotArgs {
     #[arg(long)]
     target: String,
     /// Transitions per batch.
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = 200, value_parser = super::envs)]
     rows: usize,
     /// Batches to write before stopping.
-    #[arg(long)]
+    #[arg(long, value_parser = super::count)]
     batches: usize,
     /// Seconds to wait for the first policy.
-    #[arg(long, default_value_t = 600.0)]
+    #[arg(long, default_value_t = 600.0, value_parser = super::seconds)]
     timeout: f64,
     #[arg(long, default_value_t = 0)]
     seed: u32,
@@ -329,6 +329,13 @@ pub fn run(adapter: &str, args: FinetuneArgs) -> Result<()> {
         }
     };
     let mut consumed = Vec::new();
+    if resumed
+        && lift::io::recover_dir(&out.join("checkpoint.tmp"), &store::checkpoint_dir(&out))
+            .map_err(|(p, e)| anyhow::anyhow!("{}: {e}", p.display()))
+            .with_context(|| format!("--resume {}", out.display()))?
+    {
+        eprintln!("{}: finished the checkpoint swap a kill interrupted", out.display());
+    }
     let (learner, model, resume, train) = if resumed && store::checkpoint_dir(&out).exists() {
         let r = store::load(&out, Some(known.clone()), &device)
             .with_context(|| format!("--resume {}", out.display()))?;
@@ -446,6 +453,18 @@ impl Run<'_> {
         )?;
         self.publish(&ft)?;
         let metrics_path = out.join("metrics.jsonl");
+        // Lines of epochs the checkpoint does not hold (and a line torn by a kill) move to
+        // metrics.rolled_back.jsonl, so the file's epochs run 0, 1, … once.
+        let moved = lift::io::repair_jsonl(&metrics_path, &out.join("metrics.rolled_back.jsonl"), |v| {
+            v["epoch"].as_u64().is_some_and(|e| (e as usize) < done)
+        })
+        .with_context(|| format!("{}", metrics_path.display()))?;
+        if moved > 0 {
+            eprintln!(
+                "{}: {moved} bytes past the checkpoint moved to metrics.rolled_back.jsonl",
+                metrics_path.display()
+            );
+        }
         let mut metrics = std::fs::OpenOptions::new()
             .create(true)
             .append(true)
@@ -465,9 +484,10 @@ impl Run<'_> {
         while ft.epoch < rc.finetune.epochs {
             let r = ft.run_epoch(ctx)?;
             use std::io::Write;
-            writeln!(metrics, "{}", serde_json::to_string(&r)?)
+            // One write per line: a kill leaves at most a torn last line.
+            metrics
+                .write_all((serde_json::to_string(&r)? + "\n").as_bytes())
                 .with_context(|| format!("{}", metrics_path.display()))?;
-            metrics.flush()?;
             let model = ft.trainer.as_ref().map(|t| &t.model);
             store::save(
                 out,

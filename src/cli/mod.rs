@@ -80,8 +80,67 @@ pub fn context(adapter: &str) -> Result<GpuContext> {
     GpuContext::new(choice).with_context(|| format!("--adapter {choice}"))
 }
 
+/// The largest count a flag takes (steps, rows, repetitions): far above any real run, low
+/// enough that products of counts stay far from overflow.
+pub const MAX_COUNT: u64 = 1_000_000_000_000;
+/// The most parallel envs (or rows of one batch): 2^24, where f32 row indices stop being exact
+/// and dispatch sizes run out on every adapter.
+pub const MAX_ENVS: u64 = 1 << 24;
+
+fn whole(s: &str, lo: u64, hi: u64) -> std::result::Result<usize, String> {
+    let v: u64 = s.trim().parse().map_err(|_| format!("`{s}` is not a whole number"))?;
+    if v < lo || v > hi {
+        return Err(format!("{v} is out of range: from {lo} to {hi}"));
+    }
+    Ok(v as usize)
+}
+
+/// A count flag: a whole number from 1 to `MAX_COUNT`.
+pub fn count(s: &str) -> std::result::Result<usize, String> {
+    whole(s, 1, MAX_COUNT)
+}
+
+/// A count flag where 0 turns the thing off (e.g. `--eval-every 0`).
+pub fn count_or_zero(s: &str) -> std::result::Result<usize, String> {
+    whole(s, 0, MAX_COUNT)
+}
+
+/// An env-count or batch-size flag: from 1 to `MAX_ENVS`.
+pub fn envs(s: &str) -> std::result::Result<usize, String> {
+    whole(s, 1, MAX_ENVS)
+}
+
+/// A duration flag in seconds: finite, above 0, at most a year.
+pub fn seconds(s: &str) -> std::result::Result<f64, String> {
+    let v: f64 = s.trim().parse().map_err(|_| format!("`{s}` is not a number of seconds"))?;
+    if !(v > 0.0 && v <= 3.2e7) {
+        return Err(format!("{v} is out of range: above 0 and at most 3.2e7 s"));
+    }
+    Ok(v)
+}
+
+/// Parse the command line; a usage error is printed as one line (clap's own text spans
+/// several, with a hint that is the same for every error).
+fn parse() -> Cli {
+    match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => match e.kind() {
+            clap::error::ErrorKind::DisplayHelp
+            | clap::error::ErrorKind::DisplayVersion
+            | clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => e.exit(),
+            _ => {
+                let text = e.render().to_string();
+                let line = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("invalid arguments");
+                let line = line.strip_prefix("error: ").unwrap_or(line);
+                eprintln!("error: {line} (lift --help)");
+                std::process::exit(2);
+            }
+        },
+    }
+}
+
 pub fn run() -> Result<()> {
-    let cli = Cli::parse();
+    let cli = parse();
     match cli.command {
         Command::Info { json } => info::run(&cli.adapter, json),
         Command::Bench(cmd) => bench::run(&cli.adapter, cmd),

@@ -2,14 +2,12 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result, bail};
+use anyhow::Result;
 use clap::Subcommand;
-use glam::{DQuat, DVec3};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
-use lift::robot::dynamics::{bias_forces, forward_dynamics, forward_kinematics, mass_matrix_with_armature};
-use lift::robot::spatial::quat_to_wxyz;
-use lift::robot::{GRAVITY, RobotModel, Shape};
+use lift::robot::dynamics::forward_kinematics;
+use lift::robot::{RobotModel, Shape};
 
 #[derive(Subcommand, Debug)]
 pub enum ModelCommand {
@@ -193,77 +191,9 @@ fn inspect(robot: &str, json: bool) -> Result<()> {
     Ok(())
 }
 
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct State {
-    q: Vec<f64>,
-    v: Vec<f64>,
-    tau: Option<Vec<f64>>,
-}
-
-#[derive(Serialize)]
-struct BodyPose {
-    name: String,
-    pos: [f64; 3],
-    quat: [f64; 4],
-}
-
-#[derive(Serialize)]
-struct DynamicsOut {
-    mass_matrix: Vec<Vec<f64>>,
-    bias: Vec<f64>,
-    qacc: Vec<f64>,
-    bodies: Vec<BodyPose>,
-    contacts: Vec<(String, [f64; 3])>,
-}
-
 fn dynamics(robot: &str, states: &PathBuf) -> Result<()> {
     let model = RobotModel::load(robot)?;
-    let file = states.display().to_string();
-    let text = std::fs::read_to_string(states).with_context(|| format!("{file}: cannot read"))?;
-    let states: Vec<State> =
-        serde_json::from_str(&text).with_context(|| format!("{file}: not a JSON array of {{q, v, tau?}}"))?;
-    let mut out = Vec::with_capacity(states.len());
-    for (i, s) in states.iter().enumerate() {
-        if s.q.len() != model.nq {
-            bail!("{file}: state {i}: q has {} values, {} needs nq = {}", s.q.len(), model.name, model.nq);
-        }
-        if s.v.len() != model.nv {
-            bail!("{file}: state {i}: v has {} values, {} needs nv = {}", s.v.len(), model.name, model.nv);
-        }
-        let tau = s.tau.clone().unwrap_or_else(|| vec![0.0; model.nv]);
-        if tau.len() != model.nv {
-            bail!("{file}: state {i}: tau has {} values, {} needs nv = {}", tau.len(), model.name, model.nv);
-        }
-        if s.q.iter().chain(&s.v).chain(&tau).any(|x| !x.is_finite()) {
-            bail!("{file}: state {i}: non-finite value in q, v or tau");
-        }
-        let mut q = s.q.clone();
-        lift::robot::dynamics::normalize_q(&model, &mut q);
-        let qacc = forward_dynamics(&model, &q, &s.v, &tau, GRAVITY)
-            .with_context(|| format!("{file}: state {i}: mass matrix is not positive definite"))?;
-        let kin = forward_kinematics(&model, &q, Some(&s.v));
-        out.push(DynamicsOut {
-            mass_matrix: mass_matrix_with_armature(&model, &q).rows(),
-            bias: bias_forces(&model, &q, &s.v, GRAVITY),
-            qacc,
-            bodies: model
-                .bodies
-                .iter()
-                .zip(&kin.world_from_body)
-                .map(|(b, p)| BodyPose {
-                    name: b.name.clone(),
-                    pos: p.trans.to_array(),
-                    quat: quat_to_wxyz(DQuat::from_mat3(&p.rot)),
-                })
-                .collect(),
-            contacts: model
-                .contacts
-                .iter()
-                .map(|c| (c.name.clone(), kin.point_position(c.body, DVec3::from_array(c.pos)).to_array()))
-                .collect(),
-        });
-    }
+    let out = lift::robot::states::evaluate_file(&model, states).map_err(anyhow::Error::msg)?;
     println!("{}", serde_json::to_string_pretty(&out)?);
     Ok(())
 }

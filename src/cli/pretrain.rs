@@ -27,10 +27,10 @@ pub struct PretrainArgs {
     #[arg(long)]
     preset: Option<String>,
     /// Environment steps (transitions) to collect.
-    #[arg(long, default_value_t = 200_000)]
+    #[arg(long, default_value_t = 200_000, value_parser = super::count)]
     steps: usize,
     /// Parallel envs (default: the preset's).
-    #[arg(long)]
+    #[arg(long, value_parser = super::envs)]
     envs: Option<usize>,
     #[arg(long, default_value_t = 0)]
     seed: u32,
@@ -46,7 +46,7 @@ pub struct PretrainArgs {
     #[arg(long)]
     resume: Option<std::path::PathBuf>,
     /// Checkpoint every this many batched env steps (and at the end) into --out/checkpoint.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = 100, value_parser = super::count_or_zero)]
     checkpoint_every: usize,
     /// Training backend: auto (wgpu on a GPU, flex on the CPU adapter), wgpu, flex, ndarray.
     #[arg(long, default_value = "auto")]
@@ -57,10 +57,10 @@ pub struct PretrainArgs {
     config: Option<std::path::PathBuf>,
     /// Evaluate (deterministic actions, one full episode per env) every this many batched env
     /// steps and at the end; 0: only at the end.
-    #[arg(long, default_value_t = 50)]
+    #[arg(long, default_value_t = 50, value_parser = super::count_or_zero)]
     eval_every: usize,
     /// Envs of each evaluation (default: 32 for the pendulum, 1024 for the humanoid tasks).
-    #[arg(long)]
+    #[arg(long, value_parser = super::envs)]
     eval_envs: Option<usize>,
 }
 
@@ -94,6 +94,9 @@ fn run_on<E: BatchEnv>(
     let n = env.num_envs();
     let device = ctx.train_device(config.backend)?;
     let resume = args.resume.is_some();
+    if resume && run.recover_checkpoint()? {
+        eprintln!("{}: finished the checkpoint swap a kill interrupted", run.checkpoint_dir().display());
+    }
     let (mut learner, start) = run
         .learner(config, env.dims(), &device, resume)
         .with_context(|| format!("--resume {} (--steps {})", run.path().display(), args.steps))?;
@@ -102,13 +105,48 @@ fn run_on<E: BatchEnv>(
         // only once the checkpoint has been accepted.
         run.save_config(config)?;
         let updates = learner.sac.updates;
-        eprintln!("resuming {} at {} env-steps ({updates} updates)", run.path().display(), start * n);
+        if start == 0 {
+            eprintln!("{}: no checkpoint yet, starting again from step 0", run.path().display());
+        } else {
+            eprintln!("resuming {} at {} env-steps ({updates} updates)", run.path().display(), start * n);
+        }
+        let moved = run.repair_metrics(start)?;
+        if moved > 0 {
+            eprintln!(
+                "{}: {moved} bytes past the checkpoint (or torn by a kill) moved to {}",
+                run.metrics_path().display(),
+                RunDir::METRICS_ROLLED_BACK
+            );
+        }
     }
     let mut metrics = run.metrics()?;
     let bar = indicatif::ProgressBar::new(config.train.iterations as u64);
     bar.set_position(start as u64);
     bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap());
     let mut log = match &args.log_transitions {
+        // A resumed run continues its log (repaired where a kill left it half-written).
+        Some(dir) if resume && dir.join("manifest.json").exists() => {
+            let at = || format!("--log-transitions {}", dir.display());
+            let (log, repair) =
+                TransitionLog::resume(dir, &log_fields(env), 65_536, serde_json::to_value(config)?, start)
+                    .with_context(at)?;
+            eprintln!(
+                "{}: continuing after {} logged transitions{}{}",
+                dir.display(),
+                repair.rows,
+                if repair.adopted.is_empty() {
+                    String::new()
+                } else {
+                    format!(", adopted {:?}", repair.adopted)
+                },
+                if repair.removed.is_empty() {
+                    String::new()
+                } else {
+                    format!(", removed {:?}", repair.removed)
+                },
+            );
+            Some(log)
+        }
         Some(dir) => Some(
             TransitionLog::create(dir, &log_fields(env), 65_536, serde_json::to_value(config)?)
                 .with_context(|| format!("--log-transitions {}", dir.display()))?,
@@ -184,9 +222,11 @@ fn run_on<E: BatchEnv>(
 
 /// The run's settings: a fresh run's from the preset, `--config` and the flags (its directory
 /// created), or a resumed run's own.
-fn open_run(args: &PretrainArgs, backend: TrainBackend, adapter: &str) -> Result<(RunDir, RunConfig)> {
+fn open_run(args: &PretrainArgs, backend: TrainBackend, ctx: &GpuContext) -> Result<(RunDir, RunConfig)> {
+    let adapter = ctx.summary.name.as_str();
     if let Some(path) = &args.from_config {
         let config = RunConfig::rerun(path, backend, adapter).context("--from-config")?;
+        check_memory(ctx, &config).context("--from-config")?;
         let run =
             RunDir::create(&args.out, &config).with_context(|| format!("--out {}", args.out.display()))?;
         return Ok((run, config));
@@ -203,6 +243,7 @@ fn open_run(args: &PretrainArgs, backend: TrainBackend, adapter: &str) -> Result
             .with_context(|| format!("--resume {} (--task, --envs)", dir.display()))?;
         config.backend = backend;
         config.adapter = adapter.into();
+        check_memory(ctx, &config).with_context(|| format!("--resume {}", dir.display()))?;
         return Ok((run, config));
     }
     let overrides = args.config.as_deref().map(Overrides::load).transpose().context("--config")?;
@@ -225,8 +266,24 @@ fn open_run(args: &PretrainArgs, backend: TrainBackend, adapter: &str) -> Result
         };
         anyhow::Error::new(e).context(flag)
     })?;
+    check_memory(ctx, &config).context(if args.config.is_some() { "--config" } else { "--preset" })?;
     let run = RunDir::create(&args.out, &config).with_context(|| format!("--out {}", args.out.display()))?;
     Ok((run, config))
+}
+
+/// The replay of `config` fits where its backend allocates (checked before anything is
+/// written or allocated).
+fn check_memory(ctx: &GpuContext, config: &RunConfig) -> Result<()> {
+    let dims = match &config.task_config {
+        None => PendulumEnv::DIMS,
+        Some(t) => {
+            let (o, p, _) = t.dims();
+            (o, p, t.robot_nu())
+        }
+    };
+    let capacity = config.train.replay_capacity.max(config.envs);
+    let need = lift::rl::Replay::need(capacity, dims);
+    lift::gpu::memory::check_fits(ctx, config.backend, &need).map_err(anyhow::Error::msg)
 }
 
 pub fn run(adapter: &str, args: PretrainArgs) -> Result<()> {
@@ -235,7 +292,7 @@ pub fn run(adapter: &str, args: PretrainArgs) -> Result<()> {
     }
     let ctx = context(adapter)?;
     let backend = TrainBackend::resolve(args.backend.parse().with_context(|| "--backend")?, &ctx);
-    let (run, config) = open_run(&args, backend, &ctx.summary.name)?;
+    let (run, config) = open_run(&args, backend, &ctx)?;
     let envs = || format!("--envs {}", config.envs);
     match &config.task_config {
         None => {
@@ -259,7 +316,7 @@ pub struct EvalArgs {
     #[arg(long)]
     run: std::path::PathBuf,
     /// Envs (one deterministic episode each).
-    #[arg(long, default_value_t = 1024)]
+    #[arg(long, default_value_t = 1024, value_parser = super::envs)]
     envs: usize,
     #[arg(long, default_value_t = 0)]
     seed: u32,

@@ -35,10 +35,10 @@ pub enum SimCommand {
 pub struct RolloutArgs {
     /// Built-in robot or sidecar path.
     robot: String,
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = super::envs)]
     envs: usize,
     /// Control steps.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = 100, value_parser = super::count)]
     steps: usize,
     /// A keyframe name, or a JSON file holding the initial q (nq numbers).
     #[arg(long, default_value = "home")]

@@ -12,11 +12,12 @@ use lift::envs::pendulum::PendulumPhysics;
 use lift::gpu::TrainBackend;
 use lift::rl::{Overrides, RunConfig, task_settings};
 use lift::sim::SimConfig;
+use lift::wm::checkpoint::FitCheckpoint;
 use lift::wm::data::{LogInfo, log_task, open_log};
 use lift::wm::eval::multi_step_errors;
 use lift::wm::model::{ModelKind, WmConfig, WmDims, WorldModel};
 use lift::wm::pendulum::PendulumKnown;
-use lift::wm::train::{EpochRecord, Trainer, WmData, split_windows};
+use lift::wm::train::{EpochRecord, FitState, Trainer, WmData, split_windows};
 use lift::wm::{KnownModel, RowStep, StepSpec, checkpoint};
 
 use super::{context, write_atomic};
@@ -42,7 +43,7 @@ pub struct TrainArgs {
     #[arg(long, default_value = "runs/wm")]
     out: PathBuf,
     /// Loss horizon H (default: the config's, 4).
-    #[arg(long)]
+    #[arg(long, value_parser = super::count)]
     horizon: Option<usize>,
     /// physics (known physics + residual network) or ensemble (MBPO-style black box).
     #[arg(long)]
@@ -53,14 +54,15 @@ pub struct TrainArgs {
     /// Continue training the model of this run directory (its settings; statistics refitted).
     #[arg(long)]
     resume: Option<PathBuf>,
-    /// Epoch limit (default: the config's, 1000; early stopping usually ends sooner).
-    #[arg(long)]
+    /// Epoch limit in all (default: the config's, 1000; early stopping usually ends sooner); a
+    /// resumed run continues from its checkpoint's epoch to this one.
+    #[arg(long, value_parser = super::count)]
     max_epochs: Option<usize>,
     #[arg(long)]
     seed: Option<u64>,
     /// Keep the logs in memory when they hold at most this many transitions; larger corpora
     /// are read chunk by chunk every epoch.
-    #[arg(long, default_value_t = 2_000_000)]
+    #[arg(long, default_value_t = 2_000_000, value_parser = super::count_or_zero)]
     cache_rows: usize,
     /// Training backend: auto (wgpu on a GPU, flex on the CPU adapter), wgpu or flex.
     #[arg(long, default_value = "auto")]
@@ -76,10 +78,10 @@ pub struct EvalArgs {
     #[arg(long, value_delimiter = ',', required = true)]
     data: Vec<PathBuf>,
     /// Horizons of the open-loop error (comma-separated).
-    #[arg(long, value_delimiter = ',', default_value = "1,2,5,10,20")]
+    #[arg(long, value_delimiter = ',', default_value = "1,2,5,10,20", value_parser = super::count)]
     horizons: Vec<usize>,
     /// Windows evaluated at most (evenly spaced over the data).
-    #[arg(long, default_value_t = 2000)]
+    #[arg(long, default_value_t = 2000, value_parser = super::count)]
     max_windows: usize,
     /// Write the JSON here too (atomically) besides stdout, and an SVG figure of the errors
     /// against the horizon beside it (same name, .svg).
@@ -250,11 +252,34 @@ fn train(adapter: &str, args: TrainArgs) -> Result<()> {
                     dir.display()
                 );
             }
-            let st = checkpoint::read_state(dir).with_context(|| format!("--resume {}", dir.display()))?;
-            if st.task != task {
-                bail!("--resume {}: the model is for `{}`, --data holds `{task}`", dir.display(), st.task);
+            let at = || format!("--resume {}", dir.display());
+            if checkpoint::recover(dir).with_context(at)? {
+                eprintln!("{}: finished the checkpoint swap a kill interrupted", dir.display());
             }
-            (dir.clone(), st.config, true)
+            if checkpoint::checkpoint_dir(dir).exists() {
+                let st = checkpoint::read_state(dir).with_context(at)?;
+                if st.task != task {
+                    bail!(
+                        "--resume {}: the model is for `{}`, --data holds `{task}`",
+                        dir.display(),
+                        st.task
+                    );
+                }
+                (dir.clone(), st.config, true)
+            } else {
+                // Killed before its first checkpoint: start again with the recorded settings.
+                let path = dir.join("config.json");
+                let text =
+                    std::fs::read_to_string(&path).with_context(|| format!("--resume {}", path.display()))?;
+                let rc: WmRunConfig = serde_json::from_str(&text).with_context(|| {
+                    format!("--resume {}: not a world-model run's config", path.display())
+                })?;
+                if rc.task != task {
+                    bail!("--resume {}: the run is for `{}`, --data holds `{task}`", dir.display(), rc.task);
+                }
+                eprintln!("{}: no checkpoint yet, starting again from epoch 0", dir.display());
+                (dir.clone(), rc.wm, false)
+            }
         }
         None => {
             let mut cfg = WmConfig::default();
@@ -278,7 +303,7 @@ fn train(adapter: &str, args: TrainArgs) -> Result<()> {
         cfg.seed = s;
     }
     cfg.validate().context("--config, --horizon, --max-epochs")?;
-    if !resumed && run_dir.join("config.json").exists() {
+    if args.resume.is_none() && run_dir.join("config.json").exists() {
         bail!(
             "--out {}: holds a run already (config.json); choose another directory or --resume it",
             run_dir.display()
@@ -295,15 +320,31 @@ fn train(adapter: &str, args: TrainArgs) -> Result<()> {
     );
     let physics = (cfg.model == ModelKind::Physics).then(|| spec.clone());
     let scaling = lift::wm::train::fit_scaling(&data, &cfg, dims, physics.as_ref()).context("--data")?;
+    let mut fit_resume = None;
     let model = if resumed {
-        let (mut m, _) = checkpoint::load(&run_dir, physics.clone(), &device)
-            .with_context(|| format!("--resume {}", run_dir.display()))?;
+        let at = || format!("--resume {}", run_dir.display());
+        let (mut m, _) = checkpoint::load(&run_dir, physics.clone(), &device).with_context(at)?;
+        fit_resume = checkpoint::load_fit(&run_dir, &m).with_context(at)?;
         m.config = cfg.clone();
         m.set_scaling(scaling, &device);
         m
     } else {
         WorldModel::new(cfg.clone(), dims, scaling, physics, &device)?
     };
+    // A resumed run's metrics end at its checkpoint's epoch (later lines and a line torn by a
+    // kill move to metrics.rolled_back.jsonl); a fresh start keeps none of a killed attempt's.
+    let last_epoch = fit_resume.as_ref().map(|(r, _)| r.progress.epoch as i64).unwrap_or(-1);
+    let metrics_path = run_dir.join("metrics.jsonl");
+    let moved = lift::io::repair_jsonl(&metrics_path, &run_dir.join("metrics.rolled_back.jsonl"), |v| {
+        v["epoch"].as_i64().is_some_and(|e| e <= last_epoch)
+    })
+    .with_context(|| format!("{}", metrics_path.display()))?;
+    if moved > 0 {
+        eprintln!(
+            "{}: {moved} bytes past the checkpoint moved to metrics.rolled_back.jsonl",
+            metrics_path.display()
+        );
+    }
     let run_config = WmRunConfig {
         task: task.clone(),
         data: args.data.clone(),
@@ -313,24 +354,32 @@ fn train(adapter: &str, args: TrainArgs) -> Result<()> {
         lift_version: env!("CARGO_PKG_VERSION").into(),
     };
     write_atomic(&run_dir.join("config.json"), serde_json::to_string_pretty(&run_config)?.as_bytes())?;
-    let metrics_path = run_dir.join("metrics.jsonl");
     let mut metrics = std::fs::OpenOptions::new()
         .create(true)
         .append(true)
         .open(&metrics_path)
         .with_context(|| format!("{}", metrics_path.display()))?;
     let mut trainer = Trainer::new(model, &device);
+    let resume = fit_resume.map(|(r, opt)| {
+        trainer.load_optimizer(opt);
+        eprintln!("resuming {} after epoch {}", run_dir.display(), r.progress.epoch);
+        r
+    });
+    let mut last = None;
     let bar = indicatif::ProgressBar::new(cfg.max_epochs as u64);
     bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} epoch {pos}/{len} {msg}").unwrap());
-    let summary = trainer.fit(&data, |r: &EpochRecord, m: &WorldModel| {
-        // The current model after every epoch (the best members are restored and saved at the end).
-        if r.epoch > 0 {
-            checkpoint::save(&run_dir, &task, m, r.epoch)?;
-        }
+    let summary = trainer.fit_from(&data, resume, |r: &EpochRecord, s: &FitState<'_>| {
+        // The epoch's metrics line first (one write), then the current model with what it
+        // takes to continue (the best members are restored and saved at the end).
         use std::io::Write;
-        let line = serde_json::to_string(r).map_err(|e| lift::wm::WmError::Data(e.to_string()))?;
-        writeln!(metrics, "{line}")
+        let line = serde_json::to_string(r).map_err(|e| lift::wm::WmError::Data(e.to_string()))? + "\n";
+        metrics
+            .write_all(line.as_bytes())
             .map_err(|e| lift::wm::WmError::Data(format!("{}: {e}", metrics_path.display())))?;
+        if r.epoch > 0 {
+            checkpoint::save_fit(&run_dir, &task, s.model, r.epoch, Some(FitCheckpoint::of(s)))?;
+        }
+        last = Some(FitCheckpoint::of(s));
         bar.set_position(r.epoch as u64);
         bar.set_message(format!(
             "train NLL {}, held-out NLL {:.3}, MSE {:.2e}, {:.1} steps/s",
@@ -342,7 +391,13 @@ fn train(adapter: &str, args: TrainArgs) -> Result<()> {
         Ok(())
     })?;
     bar.finish();
-    checkpoint::save(&run_dir, &task, &trainer.model, summary.epochs).context("--out")?;
+    // The final model (best members, elites) and the early-stopping state: resuming it with a
+    // larger --max-epochs continues from its best members.
+    let fit = last.map(|mut f| {
+        f.best = trainer.model.net.clone();
+        f
+    });
+    checkpoint::save_fit(&run_dir, &task, &trainer.model, summary.epochs, fit).context("--out")?;
     println!(
         "{}",
         serde_json::json!({ "run": run_dir, "task": task, "model": cfg.model, "summary": summary })

@@ -133,6 +133,8 @@ impl PendulumEnv {
     pub const WORKGROUP_SIZE: u32 = 64;
     pub const SHADER: &'static str = "envs/pendulum.wgsl";
     pub const OBS: usize = 3;
+    /// (actor obs, privileged obs, action) sizes.
+    pub const DIMS: (usize, usize, usize) = (Self::OBS, Self::OBS, 1);
 
     pub fn info() -> KernelInfo {
         KernelInfo { shader: Self::SHADER, entry: "step", workgroup_size: [Self::WORKGROUP_SIZE, 1, 1] }
@@ -276,7 +278,7 @@ impl BatchEnv for PendulumEnv {
     }
 
     fn dims(&self) -> (usize, usize, usize) {
-        (Self::OBS, Self::OBS, 1)
+        Self::DIMS
     }
 
     fn reset(&mut self, ctx: &GpuContext, seed: u32) -> Result<(), EnvError> {

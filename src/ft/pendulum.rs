@@ -48,9 +48,8 @@ pub const TARGETS: [(&str, &str); 2] = [
 impl PendulumTarget {
     /// Parse a target file's text; errors name `file` and the key.
     pub fn parse(text: &str, file: &str) -> Result<Self, FtError> {
-        let t: Self = toml::from_str(text).map_err(|e| {
-            FtError::Config(format!("target {file}: {}", e.to_string().lines().collect::<Vec<_>>().join(" ")))
-        })?;
+        let t: Self = toml::from_str(text)
+            .map_err(|e| FtError::Config(format!("target {file}: {}", crate::io::toml_error(text, &e))))?;
         t.pendulum.validate().map_err(|e| FtError::Config(format!("target {file}: [pendulum] {e}")))?;
         Ok(t)
     }

@@ -44,7 +44,7 @@ pub struct StoreState {
 }
 
 fn bad(path: &Path, what: impl std::fmt::Display) -> FtError {
-    FtError::Config(format!("{}: {what}", path.display()))
+    FtError::Config(format!("{}: {}", path.display(), crate::io::one_line(&what.to_string())))
 }
 
 fn io(path: &Path) -> impl Fn(std::io::Error) -> FtError + '_ {
@@ -178,6 +178,7 @@ pub fn read_state(run: &Path) -> Result<StoreState, FtError> {
     if st.format != FORMAT {
         return Err(bad(&path, format!("field `format` is `{}`, expected `{FORMAT}`", st.format)));
     }
+    st.train.validate().map_err(|e| bad(&path, format!("field `train`: {e}")))?;
     Ok(st)
 }
 

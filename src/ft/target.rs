@@ -42,9 +42,8 @@ impl HumanoidTarget {
     /// Parse a target file's text; errors name `file` and the key.
     pub fn parse(text: &str, file: &str) -> Result<Self, FtError> {
         let bad = |what: String| FtError::Config(format!("target {file}: {what}"));
-        let mut table: toml::Table = text
-            .parse()
-            .map_err(|e: toml::de::Error| bad(e.to_string().lines().collect::<Vec<_>>().join(" ")))?;
+        let mut table: toml::Table =
+            text.parse().map_err(|e: toml::de::Error| bad(crate::io::toml_error(text, &e)))?;
         let mut string = |key: &str, required: bool| -> Result<String, FtError> {
             match table.remove(key) {
                 Some(toml::Value::String(s)) => Ok(s),

@@ -7,6 +7,7 @@ mod burn_device;
 mod context;
 mod kernel;
 pub mod layout;
+pub mod memory;
 pub mod shader;
 
 pub use buffer::{GpuBuffer, uniform_buffer};

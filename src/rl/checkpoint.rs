@@ -38,7 +38,7 @@ fn record(path: &Path) -> impl Fn(burn::store::RecordError) -> CheckpointError +
 }
 
 fn bad(path: &Path, what: impl Into<String>) -> CheckpointError {
-    CheckpointError::Bad { path: path.to_path_buf(), what: what.into() }
+    CheckpointError::Bad { path: path.to_path_buf(), what: crate::io::one_line(&what.into()) }
 }
 
 /// What a checkpoint records besides the tensors.
@@ -98,6 +98,7 @@ pub fn read_state(run_dir: &Path) -> Result<CheckpointState, CheckpointError> {
     if st.format != FORMAT {
         return Err(bad(&state_path, format!("format `{}`, expected `{FORMAT}`", st.format)));
     }
+    st.config.validate().map_err(|e| bad(&state_path, format!("field `config`: {e}")))?;
     Ok(st)
 }
 

@@ -24,6 +24,25 @@ pub struct TrainConfig {
     pub sac: SacConfig,
 }
 
+impl TrainConfig {
+    /// Check every setting; the error names the field (`updates_per_step`, `sac.batch`, …).
+    pub fn validate(&self) -> Result<(), String> {
+        if self.updates_per_step > 1000 {
+            return Err(format!("updates_per_step {}: at most 1000", self.updates_per_step));
+        }
+        if self.replay_capacity == 0 || self.replay_capacity > 1 << 32 {
+            return Err(format!(
+                "replay_capacity {}: from 1 to 4294967296 transitions",
+                self.replay_capacity
+            ));
+        }
+        if self.min_fill > 1 << 40 {
+            return Err(format!("min_fill {}: absurdly large", self.min_fill));
+        }
+        self.sac.validate()
+    }
+}
+
 pub struct Learner {
     pub sac: Sac,
     pub obs_norm: RunningNorm,

@@ -42,8 +42,13 @@ fn err(path: &Path, what: impl std::fmt::Display) -> OverrideError {
 impl Overrides {
     pub fn load(path: &Path) -> Result<Self, OverrideError> {
         let text = std::fs::read_to_string(path).map_err(|e| err(path, format!("cannot read: {e}")))?;
-        let mut table: toml::Table = text.parse().map_err(|e| err(path, e))?;
-        let text = text.clone();
+        Self::parse(path, &text)
+    }
+
+    /// An override file's `text` (`path` names it in errors).
+    pub fn parse(path: &Path, text: &str) -> Result<Self, OverrideError> {
+        let mut table: toml::Table = text.parse().map_err(|e| err(path, crate::io::toml_error(text, &e)))?;
+        let text = text.to_string();
         let mut take = |key: &str| -> Result<Option<toml::Table>, OverrideError> {
             match table.remove(key) {
                 None => Ok(None),

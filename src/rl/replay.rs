@@ -103,6 +103,23 @@ impl Replay {
         Self { capacity, data: Batch::zeros(capacity, dims, device), len: 0, pos: 0 }
     }
 
+    /// What a replay of `capacity` transitions of sizes `dims` (actor obs, privileged, action)
+    /// needs: its fields (obs, privileged, action, reward, next obs, next privileged,
+    /// terminated) in f32, the largest one alone (`gpu::memory::check_fits`).
+    pub fn need(capacity: usize, dims: (usize, usize, usize)) -> crate::gpu::memory::Need {
+        let (o, p, a) = dims;
+        let c = capacity as u64;
+        let floats = (2 * o + 2 * p + a + 2) as u64;
+        let (name, widest) = if p >= o { ("privileged", p) } else { ("obs", o) };
+        crate::gpu::memory::Need {
+            setting: "replay_capacity".into(),
+            units: c,
+            unit: "transitions",
+            total: 4 * floats * c,
+            largest: (name.into(), 4 * widest as u64 * c),
+        }
+    }
+
     /// f32 bytes one transition occupies.
     pub fn bytes_per_transition(&self) -> usize {
         4 * self.data.fields().iter().map(|f| f.dims()[1]).sum::<usize>()

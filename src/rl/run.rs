@@ -75,13 +75,16 @@ pub struct RecordedOverrides {
 pub fn read_config(path: &Path) -> Result<RunConfig, RunError> {
     let text = std::fs::read_to_string(path)
         .map_err(|source| RunError::Read { path: path.to_path_buf(), source })?;
-    let config: RunConfig =
-        serde_json::from_str(&text).map_err(|source| RunError::Parse { path: path.to_path_buf(), source })?;
+    let config: RunConfig = serde_json::from_str(&text).map_err(|e| RunError::Parse {
+        path: path.to_path_buf(),
+        what: crate::io::one_line(&e.to_string()),
+    })?;
     let invalid = |field, what: String| RunError::Invalid { path: path.to_path_buf(), field, what };
     if config.envs == 0 {
         return Err(invalid("envs", "must be >= 1".into()));
     }
     config.sim.validate().map_err(|e| invalid("sim", e))?;
+    config.train.validate().map_err(|e| invalid("train", e))?;
     if let Some(t) = &config.task_config {
         t.validate().map_err(|e| invalid("task_config", e.to_string()))?;
     }
@@ -145,6 +148,13 @@ impl RunConfig {
         if req.steps == 0 {
             return Err(RunError::Settings("steps must be >= 1".into()).into());
         }
+        train.validate().map_err(|e| match req.overrides {
+            Some(o) => RlError::Overrides(crate::rl::OverrideError {
+                path: o.path.clone(),
+                what: format!("[train] {e}"),
+            }),
+            None => RunError::Settings(format!("preset `{name}`: {e}")).into(),
+        })?;
         let (task_config, sim) = task_settings(req.task, req.overrides)?;
         train.seed = req.seed;
         train.iterations = req.steps.div_ceil(envs);
@@ -239,12 +249,8 @@ pub enum RunError {
         #[source]
         source: std::io::Error,
     },
-    #[error("{}: not a lift run config: {source}", path.display())]
-    Parse {
-        path: PathBuf,
-        #[source]
-        source: serde_json::Error,
-    },
+    #[error("{}: not a lift run config: {what}", path.display())]
+    Parse { path: PathBuf, what: String },
     #[error("{}: field `{field}`: {what}", path.display())]
     Invalid { path: PathBuf, field: &'static str, what: String },
     #[error("{}: holds a run already (config.json); resume it or choose another directory", path.display())]
@@ -271,6 +277,7 @@ impl RunDir {
     pub const CONFIG: &'static str = "config.json";
     pub const METRICS: &'static str = "metrics.jsonl";
     pub const CHECKPOINT: &'static str = "checkpoint";
+    pub const METRICS_ROLLED_BACK: &'static str = "metrics.rolled_back.jsonl";
 
     /// A new run in `path` (created if missing) with `config` saved. A directory that holds a
     /// run already (its `config.json`) is refused: nothing of it is overwritten.
@@ -337,13 +344,32 @@ impl RunDir {
     pub fn save_config(&self, config: &RunConfig) -> Result<(), RunError> {
         let path = self.config_path();
         let text = serde_json::to_string_pretty(config)
-            .map_err(|source| RunError::Parse { path: path.clone(), source })?;
+            .map_err(|e| RunError::Parse { path: path.clone(), what: e.to_string() })?;
         crate::io::write_atomic(&path, text.as_bytes()).map_err(|source| RunError::Write { path, source })
     }
 
     /// Read and check `config.json`.
     pub fn load_config(&self) -> Result<RunConfig, RunError> {
         read_config(&self.config_path())
+    }
+
+    /// Before a resumed run appends to `metrics.jsonl`: a torn last line (a killed run) and the
+    /// records of batched steps at or after `start` (steps the checkpoint rolls back) move to
+    /// `metrics.rolled_back.jsonl`, so the file's `iteration`s run 0, 1, … without a gap or a
+    /// repeat, and nothing written is lost. Returns the bytes moved.
+    pub fn repair_metrics(&self, start: usize) -> Result<usize, RunError> {
+        let path = self.metrics_path();
+        let aside = self.path.join(Self::METRICS_ROLLED_BACK);
+        let keep = |v: &serde_json::Value| v["iteration"].as_u64().is_some_and(|i| (i as usize) < start);
+        crate::io::repair_jsonl(&path, &aside, keep).map_err(|source| RunError::Write { path, source })
+    }
+
+    /// Finish a checkpoint swap that a kill interrupted (`io::recover_dir`); call before
+    /// resuming. Returns whether it repaired one.
+    pub fn recover_checkpoint(&self) -> Result<bool, RunError> {
+        let tmp = self.path.join("checkpoint.tmp");
+        crate::io::recover_dir(&tmp, &self.checkpoint_dir())
+            .map_err(|(path, source)| RunError::Write { path, source })
     }
 
     /// `metrics.jsonl` opened for appending (created if missing), so the metrics of a resumed
@@ -359,7 +385,7 @@ impl RunDir {
     }
 
     /// The learner training starts from and the batched step it starts at: a fresh one
-    /// (`resume` false), or the run's checkpoint for (obs, privileged, action) sizes `dims`,
+    /// (`resume` false, or a resumed run that has no checkpoint yet), or the run's checkpoint for (obs, privileged, action) sizes `dims`,
     /// checked against `config` (task, env count, not already at `config.train.iterations`).
     pub fn learner(
         &self,
@@ -368,7 +394,9 @@ impl RunDir {
         device: &Device,
         resume: bool,
     ) -> Result<(Learner, usize), RlError> {
-        if !resume {
+        // A run killed before its first checkpoint starts again from step 0 (its config.json
+        // says what it is; nothing was trained that could be kept).
+        if !resume || !self.checkpoint_dir().exists() {
             return Ok((Learner::new(config.train.sac.clone(), dims, device, config.train.normalize), 0));
         }
         let (learner, st) = checkpoint::load(&self.path, dims, device)?;
@@ -401,11 +429,13 @@ impl Metrics {
         &self.path
     }
 
-    /// Append `record` as one line.
+    /// Append `record` as one line, written through at once (one `write` per line, so a
+    /// killed run leaves at most a torn last line, which `RunDir::repair_metrics` moves aside).
     pub fn append(&mut self, record: &impl serde::Serialize) -> Result<(), RunError> {
         let write = |source| RunError::Write { path: self.path.clone(), source };
         serde_json::to_writer(&mut self.out, record).map_err(|e| write(e.into()))?;
-        self.out.write_all(b"\n").map_err(write)
+        self.out.write_all(b"\n").map_err(write)?;
+        self.out.flush().map_err(write)
     }
 
     pub fn flush(&mut self) -> Result<(), RunError> {

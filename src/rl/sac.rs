@@ -79,6 +79,54 @@ pub struct SacConfig {
 }
 
 impl SacConfig {
+    /// Check every setting; the error names the field (`sac.<field>`).
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, h) in [("actor_hidden", &self.actor_hidden), ("critic_hidden", &self.critic_hidden)] {
+            if h.is_empty() || h.iter().any(|&w| w == 0 || w > 1 << 16) {
+                return Err(format!("sac.{name} {h:?}: one or more layer widths from 1 to 65536"));
+            }
+        }
+        let unit = |name: &str, v: f64, lo_open: bool, hi_open: bool| {
+            let ok = v.is_finite()
+                && (if lo_open { v > 0.0 } else { v >= 0.0 })
+                && (if hi_open { v < 1.0 } else { v <= 1.0 });
+            if ok {
+                Ok(())
+            } else {
+                Err(format!(
+                    "sac.{name} {v}: must be in {}0, 1{}",
+                    if lo_open { "(" } else { "[" },
+                    if hi_open { ")" } else { "]" }
+                ))
+            }
+        };
+        unit("gamma", self.gamma, false, true)?;
+        unit("tau", self.tau, true, false)?;
+        for (name, v) in
+            [("lr_actor", self.lr_actor), ("lr_critic", self.lr_critic), ("lr_alpha", self.lr_alpha)]
+        {
+            if !(v.is_finite() && v > 0.0 && v <= 1.0) {
+                return Err(format!("sac.{name} {v}: a learning rate above 0 and at most 1"));
+            }
+        }
+        for (name, v) in [
+            ("target_entropy_coef", self.target_entropy_coef),
+            ("init_log_alpha", self.init_log_alpha),
+            ("reward_scale", self.reward_scale),
+        ] {
+            if !v.is_finite() || v.abs() > 1e6 {
+                return Err(format!("sac.{name} {v}: must be finite (and within ±1e6)"));
+            }
+        }
+        if self.reward_scale <= 0.0 {
+            return Err(format!("sac.reward_scale {}: must be above 0", self.reward_scale));
+        }
+        if self.batch == 0 || self.batch > 1 << 24 {
+            return Err(format!("sac.batch {}: from 1 to 16777216 rows", self.batch));
+        }
+        Ok(())
+    }
+
     /// Small networks (one hidden layer of 16) and batch (8) for tests and quick checks.
     pub fn tiny() -> Self {
         Self {

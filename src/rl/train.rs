@@ -244,13 +244,6 @@ pub fn train<E: BatchEnv>(
                 });
             }
         }
-        if let Some(plan) = checkpoint {
-            let done = it + 1;
-            if (plan.every > 0 && done % plan.every == 0) || done == config.iterations {
-                let st = checkpoint::state(plan.task, (o, p, a), config, done, done * n);
-                checkpoint::save(plan.run_dir, learner, &st)?;
-            }
-        }
         let done = it + 1;
         let report = match eval.as_mut() {
             Some(plan) if plan.every > 0 && (done % plan.every == 0 || done == config.iterations) => {
@@ -269,6 +262,17 @@ pub fn train<E: BatchEnv>(
             losses,
             seconds: t0.elapsed().as_secs_f64(),
         });
+        // After the step's metrics (so a resumed run's metrics continue without a gap) and
+        // once the log holds every transition so far (a checkpoint never gets ahead of it).
+        if let Some(plan) = checkpoint {
+            if (plan.every > 0 && done % plan.every == 0) || done == config.iterations {
+                if let Some(log) = log.as_deref_mut() {
+                    log.sync().map_err(|source| RlError::TransitionLog { path: log.dir.clone(), source })?;
+                }
+                let st = checkpoint::state(plan.task, (o, p, a), config, done, done * n);
+                checkpoint::save(plan.run_dir, learner, &st)?;
+            }
+        }
     }
     Ok(())
 }

@@ -6,6 +6,7 @@ mod error;
 mod model;
 mod sidecar;
 pub mod spatial;
+pub mod states;
 mod urdf;
 
 pub use error::ModelError;

@@ -157,14 +157,44 @@ impl RobotModel {
         let sidecar = parse_sidecar(&file, &text)?;
         let urdf_path = path.parent().unwrap_or(Path::new(".")).join(&sidecar.urdf);
         let urdf_file = urdf_path.display().to_string();
-        let urdf = std::fs::read_to_string(&urdf_path)
-            .map_err(|source| ModelError::Io { file: urdf_file.clone(), source })?;
+        let urdf = std::fs::read_to_string(&urdf_path).map_err(|e| ModelError::Sidecar {
+            file: file.clone(),
+            field: "urdf".into(),
+            what: format!("{urdf_file}: cannot read ({e})"),
+        })?;
         apply_sidecar(&file, &sidecar, &urdf_file, &urdf)
     }
 }
 
 fn parse_sidecar(file: &str, text: &str) -> Result<Sidecar, ModelError> {
-    toml::from_str(text).map_err(|e| ModelError::Toml { file: file.into(), what: e.to_string() })
+    let bad = |what: String| ModelError::Toml { file: file.into(), what };
+    let table: toml::Table = text.parse().map_err(|e| bad(crate::io::toml_error(text, &e)))?;
+    // Names end up in messages and lookups: no line breaks or other control characters.
+    fn strings<'a>(v: &'a toml::Value, key: String, out: &mut Vec<(String, &'a str)>) {
+        match v {
+            toml::Value::String(s) => out.push((key, s)),
+            toml::Value::Array(a) => {
+                a.iter().enumerate().for_each(|(i, x)| strings(x, format!("{key}[{i}]"), out))
+            }
+            toml::Value::Table(t) => t.iter().for_each(|(k, x)| strings(x, format!("{key}.{k}"), out)),
+            _ => {}
+        }
+    }
+    let mut all = Vec::new();
+    for (k, v) in &table {
+        strings(v, k.clone(), &mut all);
+        if k.chars().any(char::is_control) {
+            return Err(bad(format!(
+                "key {} contains a control character",
+                crate::io::one_line(&format!("{k:?}"))
+            )));
+        }
+    }
+    // The free-text `description` may span lines; everything else names something.
+    if let Some((key, _)) = all.iter().find(|(k, s)| k != "description" && s.chars().any(char::is_control)) {
+        return Err(bad(format!("`{}` contains a control character", crate::io::one_line(key))));
+    }
+    Sidecar::deserialize(table).map_err(|e| bad(crate::io::one_line(&e.to_string())))
 }
 
 /// Combine a parsed sidecar with its URDF text into a complete model.

@@ -69,7 +69,7 @@ fn shape_of(g: &urdf_rs::Geometry) -> Option<Shape> {
 /// The result has no actuators, contacts or keyframes yet: the sidecar adds those.
 pub fn model_from_urdf_str(file: &str, text: &str) -> Result<RobotModel, ModelError> {
     let robot = urdf_rs::read_from_string(text)
-        .map_err(|e| ModelError::Urdf { file: file.into(), what: e.to_string() })?;
+        .map_err(|e| ModelError::Urdf { file: file.into(), what: crate::io::one_line(&e.to_string()) })?;
     build_tree(file, &robot)
 }
 
@@ -90,6 +90,20 @@ struct Placement {
 }
 
 fn build_tree(file: &str, robot: &urdf_rs::Robot) -> Result<RobotModel, ModelError> {
+    // Names end up in messages, lookups and JSON output: no line breaks or other controls.
+    let names =
+        robot.links.iter().map(|l| ("link", &l.name)).chain(robot.joints.iter().flat_map(|j| {
+            [("joint", &j.name), ("parent link", &j.parent.link), ("child link", &j.child.link)]
+        }));
+    for (what, name) in names {
+        if name.chars().any(char::is_control) {
+            let what = format!(
+                "{what} name {} contains a control character",
+                crate::io::one_line(&format!("{name:?}"))
+            );
+            return Err(ModelError::Urdf { file: file.into(), what });
+        }
+    }
     let mut link_ids: HashMap<&str, usize> = HashMap::new();
     for (i, l) in robot.links.iter().enumerate() {
         if link_ids.insert(l.name.as_str(), i).is_some() {

@@ -25,6 +25,24 @@ pub struct WmState {
     pub scaling: Scaling,
     pub elites: Vec<usize>,
     pub epochs: usize,
+    /// Early stopping's state when training saved the checkpoint mid-run (with `best.bpk` and
+    /// `opt.bin` beside it), so `lift wm train --resume` continues the same run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub progress: Option<super::train::FitProgress>,
+}
+
+/// What a training checkpoint adds to the model: early stopping's state, each member's best
+/// parameters so far and the optimizer's state.
+pub struct FitCheckpoint {
+    pub progress: super::train::FitProgress,
+    pub best: WmNet,
+    pub optimizer: burn::optim::OptimizerRecord,
+}
+
+impl FitCheckpoint {
+    pub fn of(state: &super::train::FitState<'_>) -> Self {
+        Self { progress: state.progress.clone(), best: state.best_net(), optimizer: state.optimizer() }
+    }
 }
 
 fn io(path: &Path) -> impl Fn(std::io::Error) -> WmError + '_ {
@@ -32,7 +50,7 @@ fn io(path: &Path) -> impl Fn(std::io::Error) -> WmError + '_ {
 }
 
 fn bad(path: &Path, what: impl std::fmt::Display) -> WmError {
-    WmError::Data(format!("{}: {what}", path.display()))
+    WmError::Data(format!("{}: {}", path.display(), crate::io::one_line(&what.to_string())))
 }
 
 pub fn checkpoint_dir(run_dir: &Path) -> PathBuf {
@@ -41,6 +59,17 @@ pub fn checkpoint_dir(run_dir: &Path) -> PathBuf {
 
 /// Save `model` of `task` under `run_dir/checkpoint/`.
 pub fn save(run_dir: &Path, task: &str, model: &WorldModel, epochs: usize) -> Result<(), WmError> {
+    save_fit(run_dir, task, model, epochs, None)
+}
+
+/// `save` with the training state `fit` to continue from (`load_fit`).
+pub fn save_fit(
+    run_dir: &Path,
+    task: &str,
+    model: &WorldModel,
+    epochs: usize,
+    fit: Option<FitCheckpoint>,
+) -> Result<(), WmError> {
     let tmp = run_dir.join("checkpoint.tmp");
     let dst = checkpoint_dir(run_dir);
     if tmp.exists() {
@@ -57,7 +86,14 @@ pub fn save(run_dir: &Path, task: &str, model: &WorldModel, epochs: usize) -> Re
         scaling: model.scaling.clone(),
         elites: model.elites.clone(),
         epochs,
+        progress: fit.as_ref().map(|f| f.progress.clone()),
     };
+    if let Some(f) = fit {
+        let best = tmp.join("best.bpk");
+        f.best.clone().save_file(&best).map_err(|e| bad(&best, e))?;
+        let opt = tmp.join("opt.bin");
+        f.optimizer.save(&opt).map_err(|e| bad(&opt, e))?;
+    }
     let path = tmp.join("state.json");
     let text = serde_json::to_string_pretty(&state).map_err(|e| bad(&path, e))?;
     std::fs::write(&path, text).map_err(io(&path))?;
@@ -73,6 +109,7 @@ pub fn read_state(run_dir: &Path) -> Result<WmState, WmError> {
     if st.format != FORMAT {
         return Err(bad(&path, format!("field `format` is `{}`, expected `{FORMAT}`", st.format)));
     }
+    st.config.validate().map_err(|e| bad(&path, format!("field `config`: {e}")))?;
     Ok(st)
 }
 
@@ -104,4 +141,37 @@ pub fn load(
     model.net = net;
     model.elites = st.elites.clone();
     Ok((model, st))
+}
+
+/// The training state a checkpoint of `model`'s run saved mid-run (`save_fit`), checked
+/// against `model`; `None` for a checkpoint without one (a finished or older run).
+pub fn load_fit(
+    run_dir: &Path,
+    model: &WorldModel,
+) -> Result<Option<(super::train::FitResume, burn::optim::OptimizerRecord)>, WmError> {
+    let st = read_state(run_dir)?;
+    let Some(progress) = st.progress else { return Ok(None) };
+    let dir = checkpoint_dir(run_dir);
+    if progress.best.len() != model.net.members.len() {
+        let path = dir.join("state.json");
+        return Err(bad(
+            &path,
+            format!(
+                "field `progress.best` has {} members, the model {}",
+                progress.best.len(),
+                model.net.members.len()
+            ),
+        ));
+    }
+    let best_path = dir.join("best.bpk");
+    let best_net: WmNet = model.net.clone().try_load_file(&best_path).map_err(|e| bad(&best_path, e))?;
+    let opt_path = dir.join("opt.bin");
+    let opt = burn::optim::OptimizerRecord::load(&opt_path).map_err(|e| bad(&opt_path, e))?;
+    Ok(Some((super::train::FitResume { progress, best_net }, opt)))
+}
+
+/// Finish a checkpoint swap a kill interrupted (`io::recover_dir`); returns whether it did.
+pub fn recover(run_dir: &Path) -> Result<bool, WmError> {
+    crate::io::recover_dir(&run_dir.join("checkpoint.tmp"), &checkpoint_dir(run_dir))
+        .map_err(|(p, e)| io(&p)(e))
 }

@@ -34,7 +34,7 @@ pub struct LogInfo {
 }
 
 fn bad(path: &Path, what: impl std::fmt::Display) -> WmError {
-    WmError::Data(format!("{}: {what}", path.display()))
+    WmError::Data(format!("{}: {}", path.display(), crate::io::one_line(&what.to_string())))
 }
 
 /// The task a log directory was written for (its manifest's `meta.task`).
@@ -119,38 +119,15 @@ pub fn open_log(dir: &Path, task: &str, state_dim: usize, action_dim: usize) -> 
     Ok(LogInfo { dir: dir.to_path_buf(), task: task.into(), envs, state_dim, action_dim, chunks: out, rows })
 }
 
-/// Read a float32 `.npy` matrix of `rows × cols` (the writer's format 1.0, C order).
+/// Read a float32 `.npy` matrix of `rows × cols` (the writer's format 1.0, C order;
+/// `rl::translog::read_npy`), checked against the manifest's shape.
 pub fn read_npy(path: &Path, rows: usize, cols: usize) -> Result<Vec<f32>, WmError> {
     let bytes = std::fs::read(path).map_err(|e| bad(path, format!("cannot read ({e})")))?;
-    if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
-        return Err(bad(path, "not an .npy file"));
+    let (r, c, data) = crate::rl::translog::read_npy(&bytes).map_err(|e| bad(path, e))?;
+    if (r, c) != (rows, cols) {
+        return Err(bad(path, format!("shape ({r}, {c}) differs from the manifest's ({rows}, {cols})")));
     }
-    let (header, body) = match bytes[6] {
-        1 => {
-            let n = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
-            (bytes.get(10..10 + n), bytes.get(10 + n..))
-        }
-        v => return Err(bad(path, format!(".npy version {v} (expected 1)"))),
-    };
-    let (Some(header), Some(body)) = (header, body) else { return Err(bad(path, "truncated .npy header")) };
-    let header = String::from_utf8_lossy(header);
-    if !header.contains("'descr': '<f4'") || !header.contains("'fortran_order': False") {
-        return Err(bad(
-            path,
-            format!("expected little-endian float32 in C order, header {}", header.trim()),
-        ));
-    }
-    let shape = format!("'shape': ({rows}, {cols})");
-    if !header.contains(&shape) {
-        return Err(bad(
-            path,
-            format!("shape differs from the manifest's ({rows}, {cols}): {}", header.trim()),
-        ));
-    }
-    if body.len() != 4 * rows * cols {
-        return Err(bad(path, format!("truncated: {} data bytes for {rows} × {cols} float32", body.len())));
-    }
-    Ok(body.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect())
+    Ok(data)
 }
 
 /// The world-model fields of consecutive transitions (one chunk, or several concatenated).

@@ -8,6 +8,7 @@
 use std::borrow::Cow;
 use std::time::Instant;
 
+use burn::module::Module;
 use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
 use burn::tensor::{Device, Tensor, TensorData};
 use rayon::prelude::*;
@@ -275,6 +276,56 @@ pub struct TrainSummary {
     pub nonfinite_rows: usize,
 }
 
+/// Where early stopping stands after an epoch: what a checkpoint keeps so a resumed `fit`
+/// continues with the next epoch as if it had not stopped (same shuffles, same patience).
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FitProgress {
+    /// The last finished epoch (0: only the initial evaluation).
+    pub epoch: usize,
+    /// Each member's best held-out MSE so far (none before its first finite one).
+    pub best: Vec<Option<f64>>,
+    /// Epochs since the last improvement.
+    pub since: usize,
+    /// The shuffle generator's state (`Shuffler::state`).
+    pub shuffler: u64,
+    pub stopped_early: bool,
+}
+
+/// What `Trainer::fit_from` hands to its callback after every epoch: the current model, the
+/// early-stopping state, each member's best parameters and the optimizer's state.
+pub struct FitState<'a> {
+    pub model: &'a WorldModel,
+    pub progress: FitProgress,
+    best_nets: &'a [Option<crate::nn::Mlp>],
+    trainer_opt: &'a ModuleOptimizer,
+}
+
+impl FitState<'_> {
+    /// The networks with each member at its best parameters so far (the current ones where a
+    /// member has none yet).
+    pub fn best_net(&self) -> super::model::WmNet {
+        let mut net = self.model.net.clone();
+        for (m, b) in self.best_nets.iter().enumerate() {
+            if let Some(b) = b {
+                net.members[m] = b.clone();
+            }
+        }
+        net
+    }
+
+    pub fn optimizer(&self) -> burn::optim::OptimizerRecord {
+        self.trainer_opt.to_record()
+    }
+}
+
+/// A `fit` to continue: the progress and best parameters a checkpoint saved (the optimizer's
+/// state goes to `Trainer::load_optimizer`).
+pub struct FitResume {
+    pub progress: FitProgress,
+    pub best_net: super::model::WmNet,
+}
+
 /// A world model with its optimizer.
 pub struct Trainer {
     pub model: WorldModel,
@@ -295,6 +346,12 @@ impl Trainer {
         let device = device.clone().autodiff();
         let model = model.to_device(&device);
         Self { model, opt: AdamConfig::new().init(), device, plain }
+    }
+
+    /// Restore the optimizer's state (moments, step count) from a checkpoint.
+    pub fn load_optimizer(&mut self, record: burn::optim::OptimizerRecord) {
+        let opt = std::mem::replace(&mut self.opt, AdamConfig::new().init());
+        self.opt = opt.load_record(record);
     }
 
     /// One gradient step on `batch`; returns the NLL.
@@ -355,6 +412,18 @@ impl Trainer {
         data: &WmData,
         mut on_epoch: impl FnMut(&EpochRecord, &WorldModel) -> Result<(), WmError>,
     ) -> Result<TrainSummary, WmError> {
+        self.fit_from(data, None, |r, s| on_epoch(r, s.model))
+    }
+
+    /// `fit`, continued from a checkpoint's `resume` when given (the epochs after its last
+    /// one, with its shuffle state, patience count and best members), calling `on_epoch` with
+    /// everything a checkpoint needs to continue again.
+    pub fn fit_from(
+        &mut self,
+        data: &WmData,
+        resume: Option<FitResume>,
+        mut on_epoch: impl FnMut(&EpochRecord, &FitState<'_>) -> Result<(), WmError>,
+    ) -> Result<TrainSummary, WmError> {
         let cfg = self.model.config.clone();
         let mut splits = Vec::with_capacity(data.chunks.len());
         let mut nonfinite = 0;
@@ -379,9 +448,31 @@ impl Trainer {
         let mut rng = Shuffler::new(cfg.seed);
         let mut epochs = 0;
         let mut stopped_early = false;
+        let mut first = 0;
+        if let Some(r) = resume {
+            let p = r.progress;
+            if p.best.len() != members || r.best_net.members.len() != members {
+                return Err(WmError::Data(format!(
+                    "the checkpoint's progress has {} members, the model {members}",
+                    p.best.len()
+                )));
+            }
+            let best_members = r.best_net.fork(&self.device).train().members;
+            for (m, (b, net)) in p.best.iter().zip(best_members).enumerate() {
+                if let Some(b) = b {
+                    best[m] = *b;
+                    best_nets[m] = Some(net);
+                }
+            }
+            since = p.since;
+            rng = Shuffler::from_state(p.shuffler);
+            epochs = p.epoch;
+            stopped_early = p.stopped_early;
+            first = if stopped_early { cfg.max_epochs + 1 } else { p.epoch + 1 };
+        }
         let eval_windows: Vec<Vec<Window>> =
             if holdout_windows > 0 { held.clone() } else { splits.iter().map(|s| s.0.clone()).collect() };
-        for epoch in 0..=cfg.max_epochs {
+        for epoch in first..=cfg.max_epochs {
             let start = Instant::now();
             let (mut nll_sum, mut batches) = (0.0, 0usize);
             if epoch > 0 {
@@ -420,10 +511,20 @@ impl Trainer {
                 }
             }
             epochs = epoch;
-            on_epoch(&record, &self.model)?;
             since = if improved { 0 } else { since + 1 };
-            if since >= cfg.patience {
-                stopped_early = true;
+            stopped_early = since >= cfg.patience;
+            let progress = FitProgress {
+                epoch,
+                best: best.iter().map(|b| b.is_finite().then_some(*b)).collect(),
+                since,
+                shuffler: rng.state(),
+                stopped_early,
+            };
+            on_epoch(
+                &record,
+                &FitState { model: &self.model, progress, best_nets: &best_nets, trainer_opt: &self.opt },
+            )?;
+            if stopped_early {
                 break;
             }
         }

@@ -7,12 +7,12 @@ use std::path::Path;
 
 use crate::support::{lift, metrics, run, run_ok, scratch};
 
-const FT_CONFIG: &str = "[finetune]\nhupts_base = 2.0\nhupts_slope = 0.0\nhupts_max = 2\nrollout_starts = 32\n\
+pub(crate) const FT_CONFIG: &str = "[finetune]\nhupts_base = 2.0\nhupts_slope = 0.0\nhupts_max = 2\nrollout_starts = 32\n\
 model_samples = 256\nreal_samples = 16\nupdates_per_block = 2\neval_envs = 4\n";
 const WM_CONFIG: &str = "[wm]\nhidden = [32, 32]\nl2 = [2.5e-5, 5e-5, 1e-4]\nbatch = 64\nmax_epochs = 3\n";
 
 /// A pendulum pretraining run with its transition log, and a world model trained on the log.
-fn sources(dir: &Path) -> (std::path::PathBuf, std::path::PathBuf) {
+pub(crate) fn sources(dir: &Path) -> (std::path::PathBuf, std::path::PathBuf) {
     let (policy, log, wm) = (dir.join("policy"), dir.join("log"), dir.join("wm"));
     run_ok(lift().args(["pretrain", "--task", "pendulum", "--steps", "400", "--envs", "4"]).args([
         "--out".as_ref(),
@@ -33,7 +33,13 @@ fn sources(dir: &Path) -> (std::path::PathBuf, std::path::PathBuf) {
     (policy, wm)
 }
 
-fn finetune(policy: &Path, wm: &Path, out: &Path, cfg: &Path, epochs: &str) -> std::process::Command {
+pub(crate) fn finetune(
+    policy: &Path,
+    wm: &Path,
+    out: &Path,
+    cfg: &Path,
+    epochs: &str,
+) -> std::process::Command {
     finetune_to(policy, wm, out, cfg, epochs, Path::new("pendulum-damped"))
 }
 

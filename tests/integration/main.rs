@@ -2,6 +2,7 @@
 
 mod adapter;
 mod burn_share;
+mod cli_flags;
 mod cli_pretrain;
 mod codegen_golden;
 mod env_layout;
@@ -10,6 +11,8 @@ mod env_tasks;
 mod ft_cli;
 mod ft_judge;
 mod ft_pendulum;
+mod fuzz;
+mod kill;
 mod layout;
 mod quat_kernel;
 mod rl_learning;

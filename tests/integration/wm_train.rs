@@ -15,7 +15,7 @@ fn scratch(name: &str) -> PathBuf {
 
 /// 64 envs × 100 steps of uniformly random actions (no SAC update: `min_fill` above the run),
 /// logged. Written once per test binary.
-fn log_dir() -> &'static Path {
+pub(crate) fn log_dir() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
     DIR.get_or_init(|| {
         crate::support::ctx().expect("adapter");
@@ -191,16 +191,19 @@ fn physics_model_training_lowers_heldout_nll_and_four_step_error_and_eval_predic
         a.iter().zip(b).any(|(x, y)| (x.as_f64().unwrap() - y.as_f64().unwrap()).abs() > 1e-4),
         "the residual acts"
     );
-    // --resume continues the run from its checkpoint: one more epoch in the same metrics file.
+    // --resume continues the run from its checkpoint to the new --max-epochs in all: epochs 7
+    // and 8 in the same metrics file, numbered on from the run's 6.
     let before = metrics(&run_dir).len();
-    let out = run_ok(lift().args(["wm", "train", "--max-epochs", "1"]).args([
+    let out = run_ok(lift().args(["wm", "train", "--max-epochs", "8"]).args([
         "--data".as_ref(),
         log.as_os_str(),
         "--resume".as_ref(),
         run_dir.as_os_str(),
     ]));
-    assert_eq!(last_json(&out)["summary"]["epochs"], 1);
-    assert_eq!(metrics(&run_dir).len(), before + 2, "epoch 0 (the loaded model) and epoch 1");
+    assert_eq!(last_json(&out)["summary"]["epochs"], 8);
+    let m = metrics(&run_dir);
+    assert_eq!(m.len(), before + 2, "epochs 7 and 8");
+    assert!(m.iter().enumerate().all(|(i, r)| r["epoch"] == i), "epochs run 0, 1, … once");
     // A fresh run never overwrites an existing one.
     let (ok, _, err) = run(lift().args(["wm", "train"]).args([
         "--data".as_ref(),
