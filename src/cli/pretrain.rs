@@ -45,6 +45,12 @@ pub struct PretrainArgs {
     /// new total). A missing, corrupt or mismatched checkpoint or config is an error.
     #[arg(long)]
     resume: Option<std::path::PathBuf>,
+    /// Keep the replay buffer, the training envs' state and the episode statistics in every
+    /// checkpoint (chunked .npy files inside the atomic checkpoint), so that a run resumed from
+    /// one is bitwise the uninterrupted run on the same adapter. Costs the replay's size on
+    /// disk per checkpoint.
+    #[arg(long)]
+    checkpoint_replay: bool,
     /// Checkpoint every this many batched env steps (and at the end) into --out/checkpoint.
     #[arg(long, default_value_t = 100, value_parser = super::count_or_zero)]
     checkpoint_every: usize,
@@ -154,7 +160,22 @@ fn run_on<E: BatchEnv>(
         None => None,
     };
     let mut err = None;
-    let plan = CheckpointPlan { run_dir: run.path(), every: args.checkpoint_every, task: &config.task };
+    let plan = CheckpointPlan {
+        run_dir: run.path(),
+        every: args.checkpoint_every,
+        task: &config.task,
+        exact: args.checkpoint_replay,
+    };
+    // A checkpoint saved with --checkpoint-replay resumes exactly.
+    let exact = if resume && start > 0 {
+        lift::rl::checkpoint::load_exact(run.path(), env.dims(), &learner.sac.device)
+            .with_context(|| format!("--resume {}", run.path().display()))?
+    } else {
+        None
+    };
+    if exact.is_some() {
+        eprintln!("exact resume: the replay, the envs' state and the episode statistics are restored");
+    }
     let eval_seed = config.seed.wrapping_add(1000);
     let max_episode = config.episode_length();
     let eval_plan =
@@ -169,6 +190,7 @@ fn run_on<E: BatchEnv>(
         log.as_mut(),
         Some(&plan),
         Some(eval_plan),
+        exact,
         |p: &Progress| {
             let sps = p.env_steps as f64 / p.seconds.max(1e-9);
             if let Some(r) = &p.eval {

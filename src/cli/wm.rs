@@ -329,6 +329,8 @@ fn train(adapter: &str, args: TrainArgs) -> Result<()> {
         m.set_scaling(scaling, &device);
         m
     } else {
+        // Seeded initial weights: a run's seed fixes them.
+        device.seed(cfg.seed ^ 0x1417_1417);
         WorldModel::new(cfg.clone(), dims, scaling, physics, &device)?
     };
     // A resumed run's metrics end at its checkpoint's epoch (later lines and a line torn by a

@@ -94,7 +94,39 @@ pub(super) fn host_step_tensors<E: BatchEnv + ?Sized>(
     Ok(tensors_of_rows(env.step_rows(ctx, &a)?, dims, wm, dev))
 }
 
+/// Everything of a batched env that stepping changes (per-env buffers and the reset seed the
+/// kernels draw from), for an exact resume (`lift pretrain --checkpoint-replay`). Static data
+/// (the model, the terrain, the parameters' constants) is rebuilt from the run's settings.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct EnvSnapshot {
+    pub seed: u32,
+    /// (buffer label, values) in the env's own order.
+    pub buffers: Vec<(String, Vec<f32>)>,
+}
+
+impl EnvSnapshot {
+    /// The values of buffer `label` with `len` values, or an error naming it.
+    pub fn take(&self, label: &str, len: usize) -> Result<&[f32], EnvError> {
+        let (_, v) = self
+            .buffers
+            .iter()
+            .find(|(l, _)| l == label)
+            .ok_or_else(|| EnvError::Config(format!("env snapshot: no buffer `{label}`")))?;
+        if v.len() != len {
+            return Err(EnvError::Config(format!(
+                "env snapshot: buffer `{label}` has {} values, the env {len}",
+                v.len()
+            )));
+        }
+        Ok(v)
+    }
+}
+
 pub trait BatchEnv {
+    /// The env's mutable state (`EnvSnapshot`).
+    fn snapshot(&self, ctx: &GpuContext) -> Result<EnvSnapshot, EnvError>;
+    /// Put a snapshot of an env of the same task, settings and env count back.
+    fn restore(&mut self, ctx: &GpuContext, snap: &EnvSnapshot) -> Result<(), EnvError>;
     fn num_envs(&self) -> usize;
     /// (actor observation, privileged observation, action) sizes.
     fn dims(&self) -> (usize, usize, usize);

@@ -273,6 +273,21 @@ impl PendulumEnv {
 }
 
 impl BatchEnv for PendulumEnv {
+    fn snapshot(&self, ctx: &GpuContext) -> Result<super::EnvSnapshot, EnvError> {
+        let mut buffers = Vec::new();
+        for (label, b) in [("state", &self.state), ("cur", &self.cur), ("final_obs", &self.final_obs)] {
+            buffers.push((label.to_string(), b.read(ctx)?));
+        }
+        Ok(super::EnvSnapshot { seed: self.params.seed, buffers })
+    }
+    fn restore(&mut self, ctx: &GpuContext, snap: &super::EnvSnapshot) -> Result<(), EnvError> {
+        for (label, b) in [("state", &self.state), ("cur", &self.cur), ("final_obs", &self.final_obs)] {
+            b.write(ctx, snap.take(label, b.len())?)?;
+        }
+        self.params.seed = snap.seed;
+        ctx.queue.write_buffer(&self.params_buf, 0, bytemuck::bytes_of(&self.params));
+        Ok(())
+    }
     fn num_envs(&self) -> usize {
         self.num_envs
     }

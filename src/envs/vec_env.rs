@@ -190,6 +190,44 @@ impl VecEnv {
         Ok(())
     }
 
+    /// The mutable per-env buffers (simulator state, controls, per-env parameters, guard and
+    /// contact scratch, task state, rows to act on) and the reset seed.
+    pub fn snapshot(&self, ctx: &GpuContext) -> Result<super::EnvSnapshot, EnvError> {
+        let st = &self.sim.state;
+        let mut buffers = Vec::new();
+        for (label, b) in [
+            ("sim.state", &st.state),
+            ("sim.ctrl", &st.ctrl),
+            ("sim.env_params", &st.env_params),
+            ("sim.aux", &st.aux),
+            ("task", &self.task),
+            ("cur", &self.cur),
+            ("final_obs", &self.final_obs),
+        ] {
+            buffers.push((label.to_string(), b.read(ctx)?));
+        }
+        Ok(super::EnvSnapshot { seed: self.params.seed, buffers })
+    }
+
+    /// Put back a `snapshot` of an env of the same task, settings and env count.
+    pub fn restore(&mut self, ctx: &GpuContext, snap: &super::EnvSnapshot) -> Result<(), EnvError> {
+        let st = &self.sim.state;
+        for (label, b) in [
+            ("sim.state", &st.state),
+            ("sim.ctrl", &st.ctrl),
+            ("sim.env_params", &st.env_params),
+            ("sim.aux", &st.aux),
+            ("task", &self.task),
+            ("cur", &self.cur),
+            ("final_obs", &self.final_obs),
+        ] {
+            b.write(ctx, snap.take(label, b.len())?)?;
+        }
+        self.params.seed = snap.seed;
+        ctx.queue.write_buffer(&self.params_buf, 0, bytemuck::bytes_of(&self.params));
+        Ok(())
+    }
+
     /// Record one control step of every env (the actions already in `self.actions`).
     pub fn encode_step(&self, pass: &mut wgpu::ComputePass<'_>) {
         self.kernels.encode_pre(pass);

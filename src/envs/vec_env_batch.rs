@@ -13,6 +13,12 @@ use super::batch::{
 use super::vec_env::VecEnv;
 
 impl BatchEnv for VecEnv {
+    fn snapshot(&self, ctx: &GpuContext) -> Result<super::EnvSnapshot, EnvError> {
+        VecEnv::snapshot(self, ctx)
+    }
+    fn restore(&mut self, ctx: &GpuContext, snap: &super::EnvSnapshot) -> Result<(), EnvError> {
+        VecEnv::restore(self, ctx, snap)
+    }
     fn num_envs(&self) -> usize {
         self.num_envs
     }

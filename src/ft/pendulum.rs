@@ -184,7 +184,7 @@ pub fn pretrain_policy(
     let log_dir = dir.join("log");
     let io = |e: std::io::Error| FtError::Config(format!("transition log {}: {e}", log_dir.display()));
     let mut log = TransitionLog::create(&log_dir, &log_fields(&env), 65_536, meta).map_err(io)?;
-    train(ctx, &mut learner, &mut env, &run.train, 0, Some(&mut log), None, None, |_| {})?;
+    train(ctx, &mut learner, &mut env, &run.train, 0, Some(&mut log), None, None, None, |_| {})?;
     log.finish().map_err(io)?;
     let st = checkpoint::state(
         "pendulum",

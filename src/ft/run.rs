@@ -430,6 +430,8 @@ pub fn fresh_model(
         output_mean: vec![0.0; out],
         output_std: vec![1.0; out],
     };
+    // Seeded initial weights (the model's seed fixes them).
+    device.seed(config.seed ^ 0x1417_1417);
     Ok(WorldModel::new(config.clone(), dims, scaling, spec, device)?)
 }
 
@@ -443,6 +445,7 @@ pub fn start_learner(
 ) -> Result<(Learner, crate::rl::TrainConfig), FtError> {
     let st = crate::rl::checkpoint::read_state(policy_dir).map_err(crate::rl::RlError::from)?;
     let learner = if method == Method::Ssrl {
+        device.seed(u64::from(st.config.seed) ^ 0x1417_1417);
         Learner::new(st.config.sac.clone(), dims, device, st.config.normalize)
     } else {
         crate::rl::checkpoint::load(policy_dir, dims, device).map_err(crate::rl::RlError::from)?.0

@@ -68,9 +68,18 @@ pub fn learn_pendulum(
     let mut env = PendulumEnv::new(ctx, run.envs)?;
     let mut learner = Learner::new(run.train.sac.clone(), (3, 3, 1), device, run.train.normalize);
     let mut last = Losses::default();
-    train(ctx, &mut learner, &mut env, &run.train, 0, None, None, None::<EvalPlan<'_, PendulumEnv>>, |p| {
-        last = p.losses
-    })?;
+    train(
+        ctx,
+        &mut learner,
+        &mut env,
+        &run.train,
+        0,
+        None,
+        None,
+        None::<EvalPlan<'_, PendulumEnv>>,
+        None,
+        |p| last = p.losses,
+    )?;
     let mut eval_env = PendulumEnv::new(ctx, run.eval_envs)?;
     let eval_return = evaluate(ctx, &learner, &mut eval_env, run.train.seed + 1000, 200)?.mean_return;
     Ok(PendulumReport {

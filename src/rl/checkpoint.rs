@@ -12,6 +12,10 @@ use burn::tensor::Device;
 
 use super::learner::{Learner, TrainConfig};
 use super::normalizer::RunningNorm;
+use super::replay::Replay;
+use super::sac::Losses;
+use super::translog::npy_bytes;
+use crate::envs::EnvSnapshot;
 
 const FORMAT: &str = "lift sac checkpoint 1";
 
@@ -60,8 +64,123 @@ fn io(path: &Path) -> impl Fn(std::io::Error) -> CheckpointError + '_ {
     move |source| CheckpointError::Io { path: path.to_path_buf(), source }
 }
 
+/// What `lift pretrain --checkpoint-replay` adds to a checkpoint so that a resumed run is
+/// bitwise the uninterrupted one on the same adapter: the replay (one `.npy` per field under
+/// `replay/`), the training env's mutable state (`env/<buffer>.npy` and its seed) and the
+/// training loop's episode bookkeeping (`exact.json`).
+pub struct Exact {
+    pub replay: Replay,
+    pub env: EnvSnapshot,
+    pub ep_return: Vec<f64>,
+    pub finished: Vec<f64>,
+    pub losses: Losses,
+}
+
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ExactRecord {
+    capacity: usize,
+    len: usize,
+    pos: usize,
+    env_seed: u32,
+    env_buffers: Vec<(String, usize)>,
+    ep_return: Vec<f64>,
+    finished: Vec<f64>,
+    losses: [f32; 5],
+}
+
+fn save_exact(dir: &Path, e: &Exact) -> Result<(), CheckpointError> {
+    let rdir = dir.join("replay");
+    std::fs::create_dir_all(&rdir).map_err(io(&rdir))?;
+    for (name, w, v) in e.replay.to_host().map_err(|what| bad(&rdir, what))? {
+        let path = rdir.join(format!("{name}.npy"));
+        std::fs::write(&path, npy_bytes(e.replay.capacity, w, &v)).map_err(io(&path))?;
+    }
+    let edir = dir.join("env");
+    std::fs::create_dir_all(&edir).map_err(io(&edir))?;
+    for (label, v) in &e.env.buffers {
+        let path = edir.join(format!("{label}.npy"));
+        std::fs::write(&path, npy_bytes(v.len(), 1, v)).map_err(io(&path))?;
+    }
+    let l = &e.losses;
+    let rec = ExactRecord {
+        capacity: e.replay.capacity,
+        len: e.replay.len,
+        pos: e.replay.pos,
+        env_seed: e.env.seed,
+        env_buffers: e.env.buffers.iter().map(|(l, v)| (l.clone(), v.len())).collect(),
+        ep_return: e.ep_return.clone(),
+        finished: e.finished.clone(),
+        losses: [l.critic, l.actor, l.alpha, l.alpha_value, l.entropy],
+    };
+    let path = dir.join("exact.json");
+    let text = serde_json::to_string(&rec).map_err(|e| bad(&path, e.to_string()))?;
+    std::fs::write(&path, text).map_err(io(&path))
+}
+
+/// The exact-resume state of `run_dir`'s checkpoint for a task of `dims` (None when it was
+/// saved without `--checkpoint-replay`); every file is checked and named when wrong.
+pub fn load_exact(
+    run_dir: &Path,
+    dims: (usize, usize, usize),
+    device: &Device,
+) -> Result<Option<Exact>, CheckpointError> {
+    let dir = run_dir.join("checkpoint");
+    let path = dir.join("exact.json");
+    if !path.exists() {
+        return Ok(None);
+    }
+    let text = std::fs::read_to_string(&path).map_err(io(&path))?;
+    let rec: ExactRecord = serde_json::from_str(&text).map_err(|e| bad(&path, e.to_string()))?;
+    let read = |p: &Path| -> Result<(usize, usize, Vec<f32>), CheckpointError> {
+        let bytes = std::fs::read(p).map_err(io(p))?;
+        crate::rl::translog::read_npy(&bytes).map_err(|what| bad(p, what))
+    };
+    let mut fields = Vec::new();
+    for name in ["obs", "privileged", "action", "reward", "next_obs", "next_privileged", "terminated"] {
+        let p = dir.join("replay").join(format!("{name}.npy"));
+        let (rows, _, v) = read(&p)?;
+        if rows != rec.capacity {
+            return Err(bad(&p, format!("{rows} rows, exact.json says capacity {}", rec.capacity)));
+        }
+        fields.push(v);
+    }
+    let replay =
+        Replay::from_host(rec.capacity, rec.len, rec.pos, dims, fields, device).map_err(|w| bad(&path, w))?;
+    let mut buffers = Vec::new();
+    for (label, len) in &rec.env_buffers {
+        if label.contains('/') || label.contains("..") {
+            return Err(bad(&path, format!("env buffer name `{label}`")));
+        }
+        let p = dir.join("env").join(format!("{label}.npy"));
+        let (rows, _, v) = read(&p)?;
+        if rows != *len {
+            return Err(bad(&p, format!("{rows} values, exact.json says {len}")));
+        }
+        buffers.push((label.clone(), v));
+    }
+    let [critic, actor, alpha, alpha_value, entropy] = rec.losses;
+    Ok(Some(Exact {
+        replay,
+        env: EnvSnapshot { seed: rec.env_seed, buffers },
+        ep_return: rec.ep_return,
+        finished: rec.finished,
+        losses: Losses { critic, actor, alpha, alpha_value, entropy },
+    }))
+}
+
 /// Save `learner` under `run_dir/checkpoint/`.
 pub fn save(run_dir: &Path, learner: &Learner, state: &CheckpointState) -> Result<(), CheckpointError> {
+    save_with(run_dir, learner, state, None)
+}
+
+/// `save`, with the exact-resume state when given (written inside the same atomic swap).
+pub fn save_with(
+    run_dir: &Path,
+    learner: &Learner,
+    state: &CheckpointState,
+    exact: Option<&Exact>,
+) -> Result<(), CheckpointError> {
     let tmp = run_dir.join("checkpoint.tmp");
     let dst = run_dir.join("checkpoint");
     if tmp.exists() {
@@ -85,6 +204,9 @@ pub fn save(run_dir: &Path, learner: &Learner, state: &CheckpointState) -> Resul
     st.priv_norm = learner.priv_norm.to_host();
     let text = serde_json::to_string_pretty(&st).map_err(|e| bad(&tmp, e.to_string()))?;
     std::fs::write(tmp.join("state.json"), text).map_err(io(&tmp))?;
+    if let Some(e) = exact {
+        save_exact(&tmp, e)?;
+    }
     // Swap in: the old checkpoint goes only after the new one is complete.
     crate::io::swap_dir(&tmp, &dst).map_err(|(p, e)| io(&p)(e))
 }

@@ -120,6 +120,57 @@ impl Replay {
         }
     }
 
+    /// Every field as host values (name, width, [capacity × width] row-major), for a
+    /// checkpoint that keeps the replay (`rl::checkpoint::Exact`).
+    pub fn to_host(&self) -> Result<Vec<(&'static str, usize, Vec<f32>)>, String> {
+        const NAMES: [&str; 7] =
+            ["obs", "privileged", "action", "reward", "next_obs", "next_privileged", "terminated"];
+        NAMES
+            .iter()
+            .zip(self.data.fields())
+            .map(|(n, t)| {
+                let v =
+                    t.clone().into_data().try_to_vec::<f32>().map_err(|e| format!("replay `{n}`: {e:?}"))?;
+                Ok((*n, t.dims()[1], v))
+            })
+            .collect()
+    }
+
+    /// A replay from `to_host`'s fields (in its order) of sizes `dims`, `len` rows valid and
+    /// the next write at `pos`, on `device`.
+    pub fn from_host(
+        capacity: usize,
+        len: usize,
+        pos: usize,
+        dims: (usize, usize, usize),
+        fields: Vec<Vec<f32>>,
+        device: &Device,
+    ) -> Result<Self, String> {
+        let (o, p, a) = dims;
+        let widths = [o, p, a, 1, o, p, 1];
+        if fields.len() != 7 || len > capacity || pos >= capacity.max(1) {
+            return Err(format!("replay of {capacity}: {} fields, len {len}, pos {pos}", fields.len()));
+        }
+        let mut it = fields.into_iter().zip(widths);
+        let mut next = |name: &str| -> Result<Tensor<2>, String> {
+            let (v, w) = it.next().expect("seven fields");
+            if v.len() != capacity * w {
+                return Err(format!("replay `{name}`: {} values for {capacity} × {w}", v.len()));
+            }
+            Ok(Tensor::from_data(burn::tensor::TensorData::new(v, [capacity, w]), device))
+        };
+        let data = Batch {
+            obs: next("obs")?,
+            privileged: next("privileged")?,
+            action: next("action")?,
+            reward: next("reward")?,
+            next_obs: next("next_obs")?,
+            next_privileged: next("next_privileged")?,
+            terminated: next("terminated")?,
+        };
+        Ok(Self { capacity, data, len, pos })
+    }
+
     /// f32 bytes one transition occupies.
     pub fn bytes_per_transition(&self) -> usize {
         4 * self.data.fields().iter().map(|f| f.dims()[1]).sum::<usize>()

@@ -397,6 +397,9 @@ impl RunDir {
         // A run killed before its first checkpoint starts again from step 0 (its config.json
         // says what it is; nothing was trained that could be kept).
         if !resume || !self.checkpoint_dir().exists() {
+            // The initial weights come from burn's generator: seeded, so a run's seed fixes
+            // them (unseeded, it draws from the OS and two runs of one config differ).
+            device.seed(u64::from(config.seed) ^ 0x1417_1417);
             return Ok((Learner::new(config.train.sac.clone(), dims, device, config.train.normalize), 0));
         }
         let (learner, st) = checkpoint::load(&self.path, dims, device)?;

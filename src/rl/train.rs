@@ -142,6 +142,10 @@ pub struct CheckpointPlan<'a> {
     /// Every this many batched steps (0: only at the end).
     pub every: usize,
     pub task: &'a str,
+    /// Save the replay, the env state and the loop's bookkeeping too (`checkpoint::Exact`),
+    /// and restart the generator from the step's seed after each save, so that a run resumed
+    /// from any of these checkpoints is bitwise the uninterrupted one.
+    pub exact: bool,
 }
 
 /// Train `learner` on `env` from batched step `start` to `config.iterations`, logging every
@@ -158,21 +162,43 @@ pub fn train<E: BatchEnv>(
     mut log: Option<&mut TransitionLog>,
     checkpoint: Option<&CheckpointPlan<'_>>,
     mut eval: Option<EvalPlan<'_, E>>,
+    exact: Option<checkpoint::Exact>,
     mut on_progress: impl FnMut(&Progress),
 ) -> Result<(), RlError> {
     let t0 = std::time::Instant::now();
     let n = env.num_envs();
     let (o, p, a) = env.dims();
     let dev = learner.sac.device.clone();
-    dev.seed(config.seed as u64 + start as u64);
-    env.reset(ctx, config.seed.wrapping_add(start as u32))?;
-    let mut replay = Replay::new(config.replay_capacity.max(n), (o, p, a), &dev);
-    // Rows stay on the training device (on the simulator's wgpu device they never cross to the
-    // host); only the reward and done flags are read back, for the episode statistics.
-    let (mut obs, mut privileged, mut wm) = env.current_tensors(ctx, &dev)?;
+    // The generator's seed at a step (also what an exact-resume run restarts it with after
+    // each checkpoint).
+    let step_seed = |it: usize| config.seed as u64 + it as u64;
+    dev.seed(step_seed(start));
     let mut ep_return = vec![0.0f64; n];
     let mut finished: std::collections::VecDeque<f64> = Default::default();
     let mut losses = Losses::default();
+    let mut replay = match exact {
+        // Exactly where the checkpoint was: the envs mid-episode, the replay, the statistics.
+        Some(e) => {
+            env.restore(ctx, &e.env)?;
+            if e.ep_return.len() != n || e.replay.data.obs.dims()[1] != o {
+                return Err(RlError::Run(super::run::RunError::Settings(format!(
+                    "the checkpoint's exact state is for {} envs, the run has {n}",
+                    e.ep_return.len()
+                ))));
+            }
+            ep_return = e.ep_return;
+            finished = e.finished.into_iter().collect();
+            losses = e.losses;
+            e.replay
+        }
+        None => {
+            env.reset(ctx, config.seed.wrapping_add(start as u32))?;
+            Replay::new(config.replay_capacity.max(n), (o, p, a), &dev)
+        }
+    };
+    // Rows stay on the training device (on the simulator's wgpu device they never cross to the
+    // host); only the reward and done flags are read back, for the episode statistics.
+    let (mut obs, mut privileged, mut wm) = env.current_tensors(ctx, &dev)?;
     let host =
         |t: &Tensor<2>| -> Result<Vec<f32>, RlError> { Ok(t.clone().into_data().try_to_vec::<f32>()?) };
     for it in start..config.iterations {
@@ -270,7 +296,19 @@ pub fn train<E: BatchEnv>(
                     log.sync().map_err(|source| RlError::TransitionLog { path: log.dir.clone(), source })?;
                 }
                 let st = checkpoint::state(plan.task, (o, p, a), config, done, done * n);
-                checkpoint::save(plan.run_dir, learner, &st)?;
+                if plan.exact {
+                    let e = checkpoint::Exact {
+                        replay: replay.clone(),
+                        env: env.snapshot(ctx)?,
+                        ep_return: ep_return.clone(),
+                        finished: finished.iter().copied().collect(),
+                        losses,
+                    };
+                    checkpoint::save_with(plan.run_dir, learner, &st, Some(&e))?;
+                    dev.seed(step_seed(done));
+                } else {
+                    checkpoint::save(plan.run_dir, learner, &st)?;
+                }
             }
         }
     }

@@ -169,11 +169,10 @@ fn a_recorded_run_reruns_from_its_config_json() {
         assert_eq!(ca[key], cb[key], "{key}");
     }
     assert_eq!(cb["from_config"], serde_json::json!(a.join("config.json")));
-    // Same adapter, same settings: the same collection, step by step, until the first update
-    // (at min_fill = 64 transitions), and the same numbers of steps and updates. After the
-    // updates start the curves differ in the fifth digit: flex training is not bitwise
-    // reproducible across processes (exact resume is item 2, not built).
-    let curve = |d: &std::path::Path| -> Vec<(u64, u64, f64)> {
+    // Same adapter, same settings: the same run, bitwise, step by step: the collection, the
+    // losses of every update and the step and update counts (the initial weights come from
+    // the seeded generator).
+    let curve = |d: &std::path::Path| -> Vec<(u64, u64, f64, serde_json::Value)> {
         metrics(d)
             .iter()
             .filter_map(|m| {
@@ -181,17 +180,26 @@ fn a_recorded_run_reruns_from_its_config_json() {
                     m.get("env_steps")?.as_u64()?,
                     m.get("updates")?.as_u64()?,
                     m.get("mean_reward")?.as_f64()?,
+                    m.get("losses")?.clone(),
                 ))
             })
             .collect()
     };
     let (xa, xb) = (curve(&a), curve(&b));
     assert_eq!(xa.len(), 80);
-    let before = |x: &[(u64, u64, f64)]| x.iter().filter(|r| r.0 <= 64).cloned().collect::<Vec<_>>();
-    assert_eq!(before(&xa).len(), 16);
-    assert_eq!(before(&xa), before(&xb));
-    let counts = |x: &[(u64, u64, f64)]| x.iter().map(|r| (r.0, r.1)).collect::<Vec<_>>();
-    assert_eq!(counts(&xa), counts(&xb));
+    assert!(xa.last().unwrap().1 > 100, "updates ran");
+    assert_eq!(xa, xb);
+    // Another seed is another run (the comparison above can tell).
+    let c = dir.join("other-seed");
+    run_ok(
+        lift()
+            .args(["pretrain", "--task", "pendulum", "--steps", "320", "--envs", "4", "--seed", "6"])
+            .args(["--eval-every", "0", "--eval-envs", "4", "--config"])
+            .arg(&cfg)
+            .arg("--out")
+            .arg(&c),
+    );
+    assert_ne!(curve(&c), xa);
     // --from-config with settings flags is refused; a missing file names it.
     let (ok, _, err) = crate::support::run(
         lift()
@@ -205,4 +213,82 @@ fn a_recorded_run_reruns_from_its_config_json() {
         lift().args(["pretrain", "--from-config"]).arg(dir.join("nope.json")).arg("--out").arg(dir.join("d")),
     );
     assert!(!ok && err.contains("nope.json"), "{err}");
+}
+
+/// Item 2 of issue 15: with `--checkpoint-replay`, a run stopped at a checkpoint and resumed is
+/// bitwise the uninterrupted run on the same adapter (every metrics record but the wall-clock,
+/// the final evaluation), on the pendulum and on a simulated humanoid task; without it, the
+/// resumed run refills its replay from fresh episodes and differs (the comparison can tell).
+#[test]
+fn a_run_resumed_with_its_replay_is_bitwise_the_uninterrupted_run() {
+    if crate::gpu!().is_none() {
+        return;
+    }
+    let dir = scratch("exact");
+    let cfg = dir.join("t1.toml");
+    std::fs::write(
+        &cfg,
+        "envs = 64\n[train]\nmin_fill = 256\nreplay_capacity = 8192\n\
+         [train.sac]\nactor_hidden = [32]\ncritic_hidden = [32]\nbatch = 32\n",
+    )
+    .unwrap();
+    let records = |d: &std::path::Path| -> Vec<serde_json::Value> {
+        metrics(d)
+            .into_iter()
+            .map(|mut m| {
+                m.as_object_mut().unwrap().remove("seconds");
+                m
+            })
+            .collect()
+    };
+    for (task, total, half, extra) in [
+        ("pendulum", 1600, 1000, vec!["--envs".to_string(), "4".into()]),
+        ("t1-lowdim-sim-finetune", 3840, 1920, vec!["--config".to_string(), cfg.display().to_string()]),
+    ] {
+        let pretrain = |steps: usize, out: &std::path::Path, exact: bool| {
+            let mut c = lift();
+            c.args(["pretrain", "--task", task, "--steps", &steps.to_string(), "--eval-every", "0"])
+                .args(["--eval-envs", "4", "--checkpoint-every", "5"])
+                .args(&extra)
+                .arg("--out")
+                .arg(out);
+            if exact {
+                c.arg("--checkpoint-replay");
+            }
+            last_json(&run_ok(&mut c))
+        };
+        let resume = |steps: usize, out: &std::path::Path, exact: bool| {
+            let mut c = lift();
+            c.args(["pretrain", "--task", task, "--steps", &steps.to_string(), "--eval-every", "0"])
+                .args(["--checkpoint-every", "5", "--resume"])
+                .arg(out);
+            if exact {
+                c.arg("--checkpoint-replay");
+            }
+            last_json(&run_ok(&mut c))
+        };
+        let full = dir.join(format!("{task}-full"));
+        let whole = pretrain(total, &full, true);
+        let part = dir.join(format!("{task}-part"));
+        pretrain(half, &part, true);
+        let resumed = resume(total, &part, true);
+        let (a, b) = (records(&full), records(&part));
+        assert_eq!(a.len(), b.len(), "{task}");
+        assert!(a.last().unwrap()["updates"].as_u64().unwrap() > 100, "{task}: updates ran");
+        for (i, (x, y)) in a.iter().zip(&b).enumerate() {
+            assert_eq!(x, y, "{task}: record {i} differs");
+        }
+        assert_eq!(whole["eval"], resumed["eval"], "{task}");
+        // Control: the same stop and resume without the replay kept is not the uninterrupted
+        // run (without the flag either).
+        let (plain_full, plain) = (dir.join(format!("{task}-plain-full")), dir.join(format!("{task}-plain")));
+        pretrain(total, &plain_full, false);
+        pretrain(half, &plain, false);
+        resume(total, &plain, false);
+        assert_ne!(
+            records(&plain),
+            records(&plain_full),
+            "{task}: a plain resume is the same run: the test cannot tell"
+        );
+    }
 }
