@@ -152,6 +152,7 @@ pub(crate) fn read_buffer<T: Pod>(
     size: u64,
     label: &str,
 ) -> Result<Vec<T>, GpuError> {
+    ctx.check_lost()?;
     let staging = ctx.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("lift readback staging"),
         size,
@@ -166,6 +167,7 @@ pub(crate) fn read_buffer<T: Pod>(
         let _ = tx.send(r);
     });
     ctx.wait_idle()?;
+    ctx.check_lost()?;
     let err = |what: String| GpuError::Readback { label: label.to_string(), what };
     rx.recv().map_err(|e| err(e.to_string()))?.map_err(|e| err(e.to_string()))?;
     let view = staging.slice(..).get_mapped_range().map_err(|e| err(e.to_string()))?;

@@ -79,6 +79,8 @@ pub enum GpuError {
     Shader { file: String, what: String },
     #[error("burn device: {0}")]
     Burn(String),
+    #[error("the GPU device failed: {0}")]
+    DeviceLost(String),
 }
 
 /// What `lift info` shows of an adapter.
@@ -156,6 +158,9 @@ pub struct GpuContext {
     pub adapters_seen: Vec<AdapterSummary>,
     pub choice: AdapterChoice,
     pub(crate) burn: std::sync::OnceLock<burn::tensor::Device>,
+    /// The first fault wgpu reported on the device: lost (driver reset, a GPU that went away,
+    /// `Device::destroy`) or an error no call captured; every read-back and wait checks it.
+    lost: std::sync::Arc<std::sync::OnceLock<String>>,
 }
 
 impl fmt::Debug for GpuContext {
@@ -246,6 +251,21 @@ impl GpuContext {
             })
             .await
             .map_err(|source| GpuError::RequestDevice { adapter: summary.name.clone(), source })?;
+        // A lost device is reported once, through the lost callback, and the operations after
+        // it fail with validation errors (which may come first). Instead of wgpu's default
+        // (a panic inside whichever call noticed), the first report is kept and every
+        // read-back and wait returns it as an error, so a run ends through its normal error
+        // path with one line. (burn's wgpu runtime installs its own pair, with the same
+        // effect for its operations, when it starts on this device.)
+        let lost = std::sync::Arc::new(std::sync::OnceLock::<String>::new());
+        let reason = lost.clone();
+        device.set_device_lost_callback(move |kind, message| {
+            let _ = reason.set(format!("lost ({kind:?}): {message}"));
+        });
+        let reason = lost.clone();
+        device.on_uncaptured_error(std::sync::Arc::new(move |error| {
+            let _ = reason.set(crate::io::one_line(&error.to_string()));
+        }));
         Ok(Self {
             instance,
             adapter,
@@ -255,6 +275,7 @@ impl GpuContext {
             adapters_seen,
             choice,
             burn: std::sync::OnceLock::new(),
+            lost,
         })
     }
 
@@ -270,10 +291,22 @@ impl GpuContext {
 
     /// Block until all submitted GPU work is done.
     pub fn wait_idle(&self) -> Result<(), GpuError> {
-        self.device
+        self.check_lost()?;
+        let r = self
+            .device
             .poll(wgpu::PollType::wait_indefinitely())
             .map(|_| ())
-            .map_err(|e| GpuError::Readback { label: "device".into(), what: e.to_string() })
+            .map_err(|e| GpuError::Readback { label: "device".into(), what: e.to_string() });
+        self.check_lost()?;
+        r
+    }
+
+    /// An error once wgpu has reported the device lost or an uncaptured error on it.
+    pub fn check_lost(&self) -> Result<(), GpuError> {
+        match self.lost.get() {
+            Some(reason) => Err(GpuError::DeviceLost(reason.clone())),
+            None => Ok(()),
+        }
     }
 
     /// A one-line description: `name (backend, type, driver)`.

@@ -199,6 +199,10 @@ pub fn train<E: BatchEnv>(
     // Rows stay on the training device (on the simulator's wgpu device they never cross to the
     // host); only the reward and done flags are read back, for the episode statistics.
     let (mut obs, mut privileged, mut wm) = env.current_tensors(ctx, &dev)?;
+    // Fault injection for the reliability tests (docs/reliability.md): lose the device after
+    // this many batched steps of this start.
+    let lose_device_at: Option<usize> =
+        std::env::var("LIFT_FAULT_LOSE_DEVICE_AFTER").ok().and_then(|v| v.parse().ok());
     let host =
         |t: &Tensor<2>| -> Result<Vec<f32>, RlError> { Ok(t.clone().into_data().try_to_vec::<f32>()?) };
     for it in start..config.iterations {
@@ -271,6 +275,10 @@ pub fn train<E: BatchEnv>(
             }
         }
         let done = it + 1;
+        if lose_device_at == Some(done - start) {
+            eprintln!("fault injection: destroying the device after {} batched steps", done - start);
+            ctx.device.destroy();
+        }
         let report = match eval.as_mut() {
             Some(plan) if plan.every > 0 && (done % plan.every == 0 || done == config.iterations) => {
                 Some(evaluate(ctx, learner, plan.env, plan.seed, plan.max_steps)?)

@@ -445,3 +445,40 @@ fn finetune_killed_at_random_moments_resumes_without_losing_its_env_data() {
     check_env_buffer(&run.join("checkpoint"), st.buffer_rows);
     assert_eq!(m[epochs - 1]["env_steps"].as_u64(), Some(st.pushed as u64));
 }
+
+/// Item 4: a device lost mid-run (wgpu's `Device::destroy`, injected after 25 batched steps
+/// by `LIFT_FAULT_LOSE_DEVICE_AFTER`) ends the run through its error path with one line; the
+/// checkpoint before it loads, the metrics are whole, and `--resume` finishes the run.
+#[test]
+fn a_lost_device_ends_the_run_with_one_line_and_the_checkpoint_intact() {
+    if crate::gpu!().is_none() {
+        return;
+    }
+    let dir = scratch("kill", "device-lost");
+    let run = dir.join("run");
+    let mut c = lift();
+    c.args(["pretrain", "--task", "t1-lowdim-sim-finetune", "--steps", "3200", "--eval-every", "0"])
+        .args(["--eval-envs", "4", "--checkpoint-every", "10", "--config"])
+        .arg(pretrain_config(&dir))
+        .arg("--out")
+        .arg(&run)
+        .env("LIFT_FAULT_LOSE_DEVICE_AFTER", "25");
+    let (ok, _, err) = crate::support::run(&mut c);
+    assert!(!ok, "the run survived a destroyed device");
+    let last = err.lines().rev().find(|l| l.starts_with("error:")).unwrap_or_default();
+    assert!(last.contains("GPU device failed"), "{err}");
+    assert!(!err.contains("panicked"), "a panic, not an error: {err}");
+    let st = lift::rl::checkpoint::read_state(&run).unwrap();
+    assert_eq!(st.iterations_done, 20);
+    let (learner, _) = lift::rl::checkpoint::load(&run, st.dims, &burn::tensor::Device::flex()).unwrap();
+    assert!(learner.sac.updates > 0);
+    let m = records(&run.join("metrics.jsonl"));
+    assert_eq!(consecutive(&m, "iteration", "metrics.jsonl"), 25);
+    let out = run_ok(
+        lift()
+            .args(["pretrain", "--task", "t1-lowdim-sim-finetune", "--steps", "3200", "--resume"])
+            .arg(&run),
+    );
+    assert_eq!(crate::support::last_json(&out)["env_steps"], 3200);
+    assert_eq!(consecutive(&records(&run.join("metrics.jsonl")), "iteration", "metrics.jsonl"), 50);
+}
