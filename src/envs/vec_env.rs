@@ -190,12 +190,11 @@ impl VecEnv {
         Ok(())
     }
 
-    /// The mutable per-env buffers (simulator state, controls, per-env parameters, guard and
-    /// contact scratch, task state, rows to act on) and the reset seed.
-    pub fn snapshot(&self, ctx: &GpuContext) -> Result<super::EnvSnapshot, EnvError> {
+    /// The buffers stepping changes: simulator state, controls, per-env parameters, guard and
+    /// contact scratch, task state, the rows to act on and the last episodes' final rows.
+    fn state_buffers(&self) -> [(&'static str, &GpuBuffer<f32>); 7] {
         let st = &self.sim.state;
-        let mut buffers = Vec::new();
-        for (label, b) in [
+        [
             ("sim.state", &st.state),
             ("sim.ctrl", &st.ctrl),
             ("sim.env_params", &st.env_params),
@@ -203,7 +202,13 @@ impl VecEnv {
             ("task", &self.task),
             ("cur", &self.cur),
             ("final_obs", &self.final_obs),
-        ] {
+        ]
+    }
+
+    /// The env's mutable state: `state_buffers` and the reset seed.
+    pub fn snapshot(&self, ctx: &GpuContext) -> Result<super::EnvSnapshot, EnvError> {
+        let mut buffers = Vec::new();
+        for (label, b) in self.state_buffers() {
             buffers.push((label.to_string(), b.read(ctx)?));
         }
         Ok(super::EnvSnapshot { seed: self.params.seed, buffers })
@@ -211,16 +216,7 @@ impl VecEnv {
 
     /// Put back a `snapshot` of an env of the same task, settings and env count.
     pub fn restore(&mut self, ctx: &GpuContext, snap: &super::EnvSnapshot) -> Result<(), EnvError> {
-        let st = &self.sim.state;
-        for (label, b) in [
-            ("sim.state", &st.state),
-            ("sim.ctrl", &st.ctrl),
-            ("sim.env_params", &st.env_params),
-            ("sim.aux", &st.aux),
-            ("task", &self.task),
-            ("cur", &self.cur),
-            ("final_obs", &self.final_obs),
-        ] {
+        for (label, b) in self.state_buffers() {
             b.write(ctx, snap.take(label, b.len())?)?;
         }
         self.params.seed = snap.seed;
