@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# The main job for now: show the adapter, then measure the simulator and the T1 12-DoF task at
-# 1,024 envs (JSON on stdout). Pretraining (`lift pretrain`) replaces this when it lands.
+# The benchmarks: show the adapter, then measure the simulator and the T1 12-DoF task at 1,024
+# envs (JSON on stdout). docs/PERF.md has the rest (`lift bench …`).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # Mesa prints a warning per adapter probe without a runtime dir on headless machines.

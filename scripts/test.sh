@@ -6,6 +6,9 @@ cd "$(dirname "$0")/.."
 # Mesa prints a warning per adapter probe without a runtime dir on headless machines.
 if [ -z "${XDG_RUNTIME_DIR:-}" ]; then export XDG_RUNTIME_DIR="${TMPDIR:-/tmp}/lift-xdg-$(id -u)"; mkdir -p -m 700 "$XDG_RUNTIME_DIR"; fi
 bash scripts/setup.sh
+# ONNX Runtime, TensorBoard and Optuna for the tests that check lift's exports with them.
+bash scripts/setup_python.sh
+export LIFT_PYTHON="${LIFT_PYTHON:-$PWD/.venv/bin/python}"
 # `cargo test` also builds target/release/lift; build once, show the adapter, then test.
 cargo test --release --locked --no-run
 ./target/release/lift info

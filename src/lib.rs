@@ -5,14 +5,19 @@
 
 pub mod bench;
 pub mod envs;
+pub mod export;
 pub mod ft;
 pub mod fuzz;
 pub mod gpu;
 pub mod io;
+pub mod logs;
 pub mod nn;
+pub mod plot;
+pub mod render;
 pub mod rl;
 pub mod robot;
 pub mod sim;
+pub mod sweep;
 pub mod wm;
 
 use gpu::layout::{GpuStruct, KernelInfo, StructLayout};
@@ -30,6 +35,7 @@ pub fn mirrored_structs() -> Vec<StructLayout> {
         envs::joystick::JointParams::layout(),
         envs::pendulum::PendulumParams::layout(),
         wm::gpu::WmParams::layout(),
+        render::CameraUniform::layout(),
     ]
 }
 

@@ -33,6 +33,11 @@ impl Mlp {
         self.layers.iter().map(|l| l.weight.val()).collect()
     }
 
+    /// The layers, input first (swish after each but the last).
+    pub fn layers(&self) -> &[Linear] {
+        &self.layers
+    }
+
     pub fn depth(&self) -> usize {
         self.layers.len()
     }

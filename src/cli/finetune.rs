@@ -18,6 +18,7 @@ use lift::ft::pendulum::{PendulumImagine, PendulumTarget, check_finetune_config,
 use lift::ft::target::{HumanoidTarget, Target};
 use lift::ft::{FinetuneConfig, Finetuner, Imagine, Method, Resume, store};
 use lift::gpu::TrainBackend;
+use lift::logs::{MetricsLog, MetricsSpec};
 use lift::rl::{Learner, Overrides, RunConfig, checkpoint};
 use lift::sim::SimConfig;
 use lift::wm::model::{ModelKind, WmConfig};
@@ -60,6 +61,9 @@ pub struct FinetuneArgs {
     /// Continue the run in this directory from its last completed epoch.
     #[arg(long)]
     resume: Option<PathBuf>,
+    /// Do not write TensorBoard event files beside metrics.jsonl (written by default).
+    #[arg(long)]
+    no_tensorboard: bool,
     /// Collect from a robot through this bridge directory instead of the simulated target
     /// (docs/finetune.md, "Bridge protocol"); evaluation stays on the simulated target.
     #[arg(long)]
@@ -361,7 +365,9 @@ pub fn run(adapter: &str, args: FinetuneArgs) -> Result<()> {
     if done >= rc.finetune.epochs {
         bail!("--epochs: the run has done {done} epochs already; ask for more");
     }
-    let run = Run { ctx: &ctx, rc: &rc, out: &out, device: &device, train: &train, done };
+    let tensorboard = !args.no_tensorboard;
+    let run =
+        Run { ctx: &ctx, rc: &rc, out: &out, device: &device, train: &train, done, resumed, tensorboard };
     let start = Start { learner, model, resume };
     let bridge = match &rc.bridge {
         Some(dir) => {
@@ -419,6 +425,8 @@ struct Run<'a> {
     device: &'a burn::tensor::Device,
     train: &'a lift::rl::TrainConfig,
     done: usize,
+    resumed: bool,
+    tensorboard: bool,
 }
 
 impl Run<'_> {
@@ -465,11 +473,14 @@ impl Run<'_> {
                 metrics_path.display()
             );
         }
-        let mut metrics = std::fs::OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(&metrics_path)
-            .with_context(|| format!("{}", metrics_path.display()))?;
+        let mut metrics = MetricsLog::open(&MetricsSpec {
+            dir: out.to_path_buf(),
+            step_key: "epoch",
+            skip: &[],
+            tensorboard: self.tensorboard,
+            restart_at: self.resumed.then_some(done as i64),
+        })
+        .map_err(|(p, e)| anyhow::anyhow!("{}: {e}", p.display()))?;
         eprintln!(
             "finetuning ({:?}) the `{}` policy in target `{}` from epoch {done} to {}",
             rc.method,
@@ -483,11 +494,8 @@ impl Run<'_> {
         let mut last = None;
         while ft.epoch < rc.finetune.epochs {
             let r = ft.run_epoch(ctx)?;
-            use std::io::Write;
             // One write per line: a kill leaves at most a torn last line.
-            metrics
-                .write_all((serde_json::to_string(&r)? + "\n").as_bytes())
-                .with_context(|| format!("{}", metrics_path.display()))?;
+            metrics.append(&r).map_err(|(p, e)| anyhow::anyhow!("{}: {e}", p.display()))?;
             let model = ft.trainer.as_ref().map(|t| &t.model);
             store::save(
                 out,

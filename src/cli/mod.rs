@@ -3,11 +3,15 @@
 
 mod bench;
 mod env;
+mod export;
 mod finetune;
 mod info;
 mod model;
+mod plot;
 mod pretrain;
+mod render;
 mod sim;
+mod sweep;
 mod wm;
 
 use anyhow::{Context, Result};
@@ -56,6 +60,19 @@ pub enum Command {
     /// Finetune a pretrained policy in a target with its world model (Algorithm 1) or a
     /// baseline (progress on stderr, metrics.jsonl and a checkpoint per epoch in --out).
     Finetune(finetune::FinetuneArgs),
+    /// Export a pretraining run's deterministic policy (normalization folded in, tanh(μ) out)
+    /// as an ONNX model with the task's observation layout, action order, default pose, action
+    /// scale and control period in its metadata.
+    Export(export::ExportArgs),
+    /// Figures (PNG or SVG) of runs' metrics: curves against env steps and wall-clock, seeds
+    /// as mean ± s.d., the world model's error against the horizon.
+    Plot(plot::PlotArgs),
+    /// Render a rollout (a run's policy, or zero/random actions) to a GIF, an MP4 (ffmpeg) or
+    /// PNG frames: the robot's primitives and skeleton, the terrain, a following camera.
+    Render(render::RenderArgs),
+    /// Hyper-parameter search with Optuna (create-study/ask/tell against a journal file or a
+    /// PostgreSQL URL); each trial is a `lift pretrain` run.
+    Sweep(sweep::SweepArgs),
     /// The robot side of `lift finetune --bridge`, played by a simulated target.
     #[command(subcommand)]
     Bridge(BridgeCommand),
@@ -151,6 +168,10 @@ pub fn run() -> Result<()> {
         Command::Sim(cmd) => sim::run(&cli.adapter, cmd),
         Command::Wm(cmd) => wm::run(&cli.adapter, cmd),
         Command::Finetune(args) => finetune::run(&cli.adapter, args),
+        Command::Export(args) => export::run(args),
+        Command::Plot(args) => plot::run(args),
+        Command::Sweep(args) => sweep::run(args),
+        Command::Render(args) => render::run(&cli.adapter, args),
         Command::Bridge(BridgeCommand::Robot(args)) => finetune::robot(&cli.adapter, args),
     }
 }

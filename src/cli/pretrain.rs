@@ -68,6 +68,10 @@ pub struct PretrainArgs {
     /// Envs of each evaluation (default: 32 for the pendulum, 1024 for the humanoid tasks).
     #[arg(long, value_parser = super::envs)]
     eval_envs: Option<usize>,
+    /// Do not write TensorBoard event files beside metrics.jsonl (they are written by default:
+    /// `tensorboard --logdir RUN`).
+    #[arg(long)]
+    no_tensorboard: bool,
 }
 
 /// One line for an evaluation report.
@@ -125,7 +129,9 @@ fn run_on<E: BatchEnv>(
             );
         }
     }
-    let mut metrics = run.metrics()?;
+    // A resumed run's event file starts where its checkpoint ends (the first env-step count
+    // it logs), so TensorBoard drops the rolled-back steps of the killed part.
+    let mut metrics = run.metrics(!args.no_tensorboard, resume.then_some((start + 1) * n))?;
     let bar = indicatif::ProgressBar::new(config.train.iterations as u64);
     bar.set_position(start as u64);
     bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap());
@@ -208,7 +214,8 @@ fn run_on<E: BatchEnv>(
                 p.losses.critic,
                 p.losses.actor
             ));
-            if let Err(e) = metrics.append(p) {
+            if let Err((path, source)) = metrics.append(p) {
+                let e = lift::rl::RunError::Write { path, source };
                 err.get_or_insert(e);
             }
         },
@@ -227,7 +234,6 @@ fn run_on<E: BatchEnv>(
     if let Some(e) = err {
         return Err(e.into());
     }
-    metrics.flush()?;
     let report = match last_eval {
         Some(r) => r,
         None => {
@@ -238,6 +244,10 @@ fn run_on<E: BatchEnv>(
     };
     let summary = serde_json::json!({ "eval": report, "env_steps": config.env_steps(),
         "updates": learner.sac.updates });
+    // The final evaluation beside the metrics (with --eval-every 0 it is in no metrics line).
+    let eval_path = run.path().join(RunDir::FINAL_EVAL);
+    lift::io::write_atomic(&eval_path, summary.to_string().as_bytes())
+        .with_context(|| format!("{}", eval_path.display()))?;
     println!("{summary}");
     Ok(())
 }

@@ -10,6 +10,7 @@ use clap::{Args, Subcommand};
 use lift::envs::TaskConfig;
 use lift::envs::pendulum::PendulumPhysics;
 use lift::gpu::TrainBackend;
+use lift::logs::{MetricsLog, MetricsSpec};
 use lift::rl::{Overrides, RunConfig, task_settings};
 use lift::sim::SimConfig;
 use lift::wm::checkpoint::FitCheckpoint;
@@ -54,6 +55,9 @@ pub struct TrainArgs {
     /// Continue training the model of this run directory (its settings; statistics refitted).
     #[arg(long)]
     resume: Option<PathBuf>,
+    /// Do not write TensorBoard event files beside metrics.jsonl (written by default).
+    #[arg(long)]
+    no_tensorboard: bool,
     /// Epoch limit in all (default: the config's, 1000; early stopping usually ends sooner); a
     /// resumed run continues from its checkpoint's epoch to this one.
     #[arg(long, value_parser = super::count)]
@@ -356,11 +360,14 @@ fn train(adapter: &str, args: TrainArgs) -> Result<()> {
         lift_version: env!("CARGO_PKG_VERSION").into(),
     };
     write_atomic(&run_dir.join("config.json"), serde_json::to_string_pretty(&run_config)?.as_bytes())?;
-    let mut metrics = std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(&metrics_path)
-        .with_context(|| format!("{}", metrics_path.display()))?;
+    let mut metrics = MetricsLog::open(&MetricsSpec {
+        dir: run_dir.clone(),
+        step_key: "epoch",
+        skip: &[],
+        tensorboard: !args.no_tensorboard,
+        restart_at: (last_epoch >= 0).then_some(last_epoch + 1),
+    })
+    .map_err(|(p, e)| anyhow::anyhow!("{}: {e}", p.display()))?;
     let mut trainer = Trainer::new(model, &device);
     let resume = fit_resume.map(|(r, opt)| {
         trainer.load_optimizer(opt);
@@ -373,11 +380,7 @@ fn train(adapter: &str, args: TrainArgs) -> Result<()> {
     let summary = trainer.fit_from(&data, resume, |r: &EpochRecord, s: &FitState<'_>| {
         // The epoch's metrics line first (one write), then the current model with what it
         // takes to continue (the best members are restored and saved at the end).
-        use std::io::Write;
-        let line = serde_json::to_string(r).map_err(|e| lift::wm::WmError::Data(e.to_string()))? + "\n";
-        metrics
-            .write_all(line.as_bytes())
-            .map_err(|e| lift::wm::WmError::Data(format!("{}: {e}", metrics_path.display())))?;
+        metrics.append(r).map_err(|(p, e)| lift::wm::WmError::Data(format!("{}: {e}", p.display())))?;
         if r.epoch > 0 {
             checkpoint::save_fit(&run_dir, &task, s.model, r.epoch, Some(FitCheckpoint::of(s)))?;
         }

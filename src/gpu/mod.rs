@@ -10,6 +10,7 @@ pub mod layout;
 pub mod memory;
 pub mod shader;
 
+pub(crate) use buffer::read_buffer;
 pub use buffer::{GpuBuffer, uniform_buffer};
 pub use burn_device::{
     TrainBackend, TrainBackendChoice, with_cube_buffers, with_tensor_buffer, with_tensor_buffers,

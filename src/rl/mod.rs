@@ -25,7 +25,7 @@ pub use learner::{Learner, TrainConfig};
 pub use normalizer::RunningNorm;
 pub use overrides::{OverrideError, Overrides, apply_table};
 pub use replay::{Batch, Replay};
-pub use run::{Metrics, RunConfig, RunDir, RunError, RunRequest, read_config, task_settings};
+pub use run::{RunConfig, RunDir, RunError, RunRequest, read_config, task_settings};
 pub use sac::{Losses, Sac, SacConfig};
 pub use train::{CheckpointPlan, EvalPlan, EvalReport, Progress, evaluate, log_fields, train};
 pub use translog::TransitionLog;

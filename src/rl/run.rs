@@ -4,13 +4,13 @@
 //! exactly where it stopped. A run's settings are resolved once (preset, override file, the
 //! caller's choices) and everything after reads them from the `RunConfig`.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use burn::tensor::Device;
 
 use crate::envs::{TaskConfig, VecEnv};
 use crate::gpu::TrainBackend;
+use crate::logs::{MetricsLog, MetricsSpec};
 use crate::sim::SimConfig;
 
 use super::checkpoint;
@@ -275,9 +275,11 @@ pub struct RunDir {
 
 impl RunDir {
     pub const CONFIG: &'static str = "config.json";
-    pub const METRICS: &'static str = "metrics.jsonl";
+    pub const METRICS: &'static str = MetricsLog::FILE;
     pub const CHECKPOINT: &'static str = "checkpoint";
     pub const METRICS_ROLLED_BACK: &'static str = "metrics.rolled_back.jsonl";
+    /// The final evaluation, `{"eval": EvalReport, "env_steps": N, "updates": U}`.
+    pub const FINAL_EVAL: &'static str = "eval.json";
 
     /// A new run in `path` (created if missing) with `config` saved. A directory that holds a
     /// run already (its `config.json`) is refused: nothing of it is overwritten.
@@ -373,15 +375,17 @@ impl RunDir {
     }
 
     /// `metrics.jsonl` opened for appending (created if missing), so the metrics of a resumed
-    /// run stay in one file.
-    pub fn metrics(&self) -> Result<Metrics, RunError> {
-        let path = self.metrics_path();
-        let file = std::fs::OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(&path)
-            .map_err(|source| RunError::Write { path: path.clone(), source })?;
-        Ok(Metrics { out: std::io::BufWriter::new(file), path })
+    /// run stay in one file, with a TensorBoard event file beside it when `tensorboard`
+    /// (`restart_at`: the env step a resumed run continues from).
+    pub fn metrics(&self, tensorboard: bool, restart_at: Option<usize>) -> Result<MetricsLog, RunError> {
+        MetricsLog::open(&MetricsSpec {
+            dir: self.path.clone(),
+            step_key: "env_steps",
+            skip: &["iteration"],
+            tensorboard,
+            restart_at: restart_at.map(|s| s as i64),
+        })
+        .map_err(|(path, source)| RunError::Write { path, source })
     }
 
     /// The learner training starts from and the batched step it starts at: a fresh one
@@ -418,31 +422,6 @@ impl RunDir {
             return Err(RunError::AlreadyDone { path: state, done: st.env_steps, asked }.into());
         }
         Ok((learner, st.iterations_done))
-    }
-}
-
-/// The run's `metrics.jsonl`, one JSON object per line.
-pub struct Metrics {
-    out: std::io::BufWriter<std::fs::File>,
-    path: PathBuf,
-}
-
-impl Metrics {
-    pub fn path(&self) -> &Path {
-        &self.path
-    }
-
-    /// Append `record` as one line, written through at once (one `write` per line, so a
-    /// killed run leaves at most a torn last line, which `RunDir::repair_metrics` moves aside).
-    pub fn append(&mut self, record: &impl serde::Serialize) -> Result<(), RunError> {
-        let write = |source| RunError::Write { path: self.path.clone(), source };
-        serde_json::to_writer(&mut self.out, record).map_err(|e| write(e.into()))?;
-        self.out.write_all(b"\n").map_err(write)?;
-        self.out.flush().map_err(write)
-    }
-
-    pub fn flush(&mut self) -> Result<(), RunError> {
-        self.out.flush().map_err(|source| RunError::Write { path: self.path.clone(), source })
     }
 }
 
@@ -487,13 +466,11 @@ mod tests {
         assert_eq!((back.train.iterations, back.sim.solver_iterations, back.eval_envs), (3, 10, 2));
         assert_eq!(back.task_config.unwrap().name, task.name);
         assert_eq!(back.lift_version, env!("CARGO_PKG_VERSION"));
-        let mut m = run.metrics().unwrap();
+        let mut m = run.metrics(false, None).unwrap();
         m.append(&serde_json::json!({"step": 1})).unwrap();
-        m.flush().unwrap();
         drop(m);
-        let mut m = run.metrics().unwrap();
+        let mut m = run.metrics(false, None).unwrap();
         m.append(&serde_json::json!({"step": 2})).unwrap();
-        m.flush().unwrap();
         assert_eq!(std::fs::read_to_string(run.metrics_path()).unwrap(), "{\"step\":1}\n{\"step\":2}\n");
         // Resume: the saved env count, a new total; another task or env count is refused.
         let (_, resumed) = RunDir::resume(&dir, "t1-lowdim-joystick", None, 40).unwrap();

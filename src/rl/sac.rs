@@ -27,6 +27,11 @@ impl Actor {
         Self { net: Mlp::new(&sizes, device) }
     }
 
+    /// The MLP: its output is [μ | log σ].
+    pub fn net(&self) -> &Mlp {
+        &self.net
+    }
+
     pub fn forward(&self, obs: Tensor<2>) -> (Tensor<2>, Tensor<2>) {
         let out = self.net.forward(obs);
         let a = out.dims()[1] / 2;

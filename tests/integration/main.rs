@@ -21,6 +21,7 @@ mod robot_load;
 mod sim_physics;
 mod sim_reference;
 mod support;
+mod tools;
 mod wm_data;
 mod wm_op;
 mod wm_physics;

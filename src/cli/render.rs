@@ -1,0 +1,130 @@
+//! `lift render`: a rollout drawn by the render pipeline, as PNG frames, a GIF or an MP4.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use lift::envs::{TaskConfig, VecEnv};
+use lift::render::{Policy, RolloutSpec, output::Sink, record};
+
+#[derive(Args, Debug)]
+pub struct RenderArgs {
+    /// Run directory of `lift pretrain`: its checkpoint's deterministic policy acts (on its own
+    /// task, or on --task when given, which must have the same observation and action sizes).
+    #[arg(long)]
+    run: Option<PathBuf>,
+    /// Task to render (required without --run).
+    #[arg(long)]
+    task: Option<String>,
+    /// Without --run: zero or random actions.
+    #[arg(long, default_value = "zero")]
+    policy: String,
+    /// Control steps to roll out.
+    #[arg(long, default_value_t = 200, value_parser = super::count)]
+    steps: usize,
+    /// Render every this many control steps.
+    #[arg(long, default_value_t = 2, value_parser = super::count)]
+    every: usize,
+    /// Frame size, WIDTHxHEIGHT.
+    #[arg(long, default_value = "480x320")]
+    size: String,
+    #[arg(long, default_value_t = 0)]
+    seed: u32,
+    /// Mark the contact points that touch the ground (red).
+    #[arg(long)]
+    contacts: bool,
+    /// rollout.gif, rollout.mp4 (needs ffmpeg) or a directory for frame_NNNN.png files.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+fn size(s: &str) -> Result<(u32, u32)> {
+    let (w, h) =
+        s.split_once('x').with_context(|| format!("--size {s}: expected WIDTHxHEIGHT, e.g. 480x320"))?;
+    let p = |v: &str| v.trim().parse::<u32>().ok().filter(|v| (16..=4096).contains(v));
+    match (p(w), p(h)) {
+        (Some(w), Some(h)) => Ok((w, h)),
+        _ => bail!("--size {s}: each side from 16 to 4096 pixels"),
+    }
+}
+
+pub fn run(adapter: &str, args: RenderArgs) -> Result<()> {
+    let (width, height) = size(&args.size)?;
+    let sink = Sink::of(&args.out).context("--out")?;
+    let ctx = super::context(adapter)?;
+    let device = burn::tensor::Device::flex();
+    let (task, sim, learner) = match &args.run {
+        Some(run) => {
+            let at = || format!("--run {}", run.display());
+            let (_, config) = lift::rl::RunDir::open(run).with_context(at)?;
+            let Some(own) = config.task_config.clone() else {
+                bail!("--run {}: a {} run has no robot to render", run.display(), config.task);
+            };
+            if !run.join("checkpoint").join("state.json").exists() {
+                bail!(
+                    "--run {}: no checkpoint yet (train longer or lower --checkpoint-every)",
+                    run.display()
+                );
+            }
+            let st = lift::rl::checkpoint::read_state(run).with_context(at)?;
+            let (learner, _) = lift::rl::checkpoint::load(run, st.dims, &device).with_context(at)?;
+            let (task, sim) = match &args.task {
+                Some(t) => {
+                    let c = TaskConfig::preset(t).context("--task")?;
+                    if c.dims() != st.dims {
+                        bail!(
+                            "--task {t}: its (obs, privileged, action) sizes {:?} differ from the run's {:?}",
+                            c.dims(),
+                            st.dims
+                        );
+                    }
+                    let sim = VecEnv::default_sim(&c);
+                    (c, sim)
+                }
+                None => (own, config.sim.clone()),
+            };
+            (task, sim, Some(learner))
+        }
+        None => {
+            let t = args.task.as_deref().context("--task: required without --run")?;
+            if t == "pendulum" {
+                bail!("--task pendulum: the pendulum has no robot to render");
+            }
+            let c = TaskConfig::preset(t).context("--task")?;
+            let sim = VecEnv::default_sim(&c);
+            (c, sim, None)
+        }
+    };
+    let policy = match (&learner, args.policy.as_str()) {
+        (Some(l), _) => Policy::Learner(l),
+        (None, "zero") => Policy::Zero,
+        (None, "random") => Policy::Random,
+        (None, p) => bail!("--policy {p}: expected zero or random"),
+    };
+    let spec = RolloutSpec {
+        task: task.clone(),
+        sim,
+        steps: args.steps,
+        seed: args.seed,
+        width,
+        height,
+        every: args.every,
+        contacts: args.contacts,
+    };
+    let rec = record(&ctx, &spec, policy).context("render")?;
+    let files = sink.write(&rec.frames, width, height, rec.fps).context("--out")?;
+    eprintln!(
+        "{}: {} frames of `{}` at {:.1} frames/s ({} episodes ended)",
+        args.out.display(),
+        rec.frames.len(),
+        task.name,
+        rec.fps,
+        rec.episodes_ended
+    );
+    println!(
+        "{}",
+        serde_json::json!({"out": args.out, "frames": rec.frames.len(), "files": files.len(), "fps": rec.fps,
+            "width": width, "height": height, "task": task.name, "episodes_ended": rec.episodes_ended})
+    );
+    Ok(())
+}

@@ -1,0 +1,391 @@
+//! Users' tools end to end, each checked by an independent reader: `lift export` against ONNX
+//! Runtime (and onnx's checker), the TensorBoard event files against TensorBoard's own loader
+//! (after a resume, whose rolled-back steps it must drop), `lift plot` by its pixels, and
+//! `lift sweep` against the Optuna study it wrote. The Python checkers live in tests/python and
+//! run in the .venv that scripts/setup_python.sh makes (`LIFT_PYTHON`); without it these tests
+//! fail with a message saying so.
+
+use std::path::{Path, PathBuf};
+
+use crate::support::{Rng, last_json, lift, metrics, run, run_ok};
+
+fn scratch(name: &str) -> PathBuf {
+    crate::support::scratch("tools", name)
+}
+
+/// The Python with the checkers' packages.
+fn python() -> PathBuf {
+    let p = std::env::var_os("LIFT_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join(".venv/bin/python"));
+    assert!(
+        p.exists(),
+        "{}: missing; run `bash scripts/setup_python.sh` (scripts/test.sh does)",
+        p.display()
+    );
+    p
+}
+
+fn checker(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/python").join(name)
+}
+
+/// Run a Python checker: its JSON line, or a panic with its stderr.
+fn check(script: &str, args: &[&std::ffi::OsStr]) -> serde_json::Value {
+    let out = std::process::Command::new(python()).arg(checker(script)).args(args).output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{script}: {stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    last_json(&stdout)
+}
+
+/// `lift pretrain` on the pendulum with small settings (normalized observations, so the
+/// export's normalization is exercised), checkpoints and evaluations every 20 batched steps.
+fn pendulum(dir: &Path, steps: usize, resume: bool) {
+    let cfg = dir.with_file_name("pendulum.toml");
+    std::fs::write(&cfg, "[train]\nupdates_per_step = 1\nmin_fill = 64\nnormalize = true\n").unwrap();
+    let mut c = lift();
+    c.args(["pretrain", "--task", "pendulum", "--steps", &steps.to_string(), "--eval-every", "20"])
+        .args(["--checkpoint-every", "20"]);
+    if resume {
+        c.arg("--resume").arg(dir);
+    } else {
+        c.args(["--envs", "4", "--seed", "3", "--eval-envs", "4", "--config"])
+            .arg(&cfg)
+            .arg("--out")
+            .arg(dir);
+    }
+    run_ok(&mut c);
+}
+
+/// Random observation rows and burn's deterministic actions for them, from the run's
+/// checkpoint, as the checkers' JSON.
+fn cases(run_dir: &Path, rows: usize, seed: u64) -> serde_json::Value {
+    let st = lift::rl::checkpoint::read_state(run_dir).unwrap();
+    let dev = burn::tensor::Device::flex();
+    let (learner, _) = lift::rl::checkpoint::load(run_dir, st.dims, &dev).unwrap();
+    let d = st.dims.0;
+    let mut rng = Rng::new(seed);
+    // Wide enough to reach the normalizer's clip on some entries.
+    let obs: Vec<f32> = (0..rows * d).map(|_| rng.uniform(-8.0, 8.0) as f32).collect();
+    let act = learner.act(obs.clone(), d, false);
+    let a = st.dims.2;
+    serde_json::json!({
+        "obs": obs.chunks(d).map(|r| r.to_vec()).collect::<Vec<_>>(),
+        "action": act.chunks(a).map(|r| r.to_vec()).collect::<Vec<_>>(),
+    })
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
+    }
+}
+
+#[test]
+fn export_plot_and_tensorboard_of_a_resumed_pendulum_run_pass_independent_readers() {
+    crate::support::ctx().expect("adapter");
+    let dir = scratch("pendulum");
+    let r = dir.join("run");
+    pendulum(&r, 400, false);
+    // Continue to 600 steps, then go back to the checkpoint at 400 (as a kill before the next
+    // checkpoint would) and resume to 800: steps 404–600 of the second part are rolled back,
+    // in metrics.jsonl and, through the third event file's restart marker, in TensorBoard.
+    let ck = dir.join("checkpoint-400");
+    std::fs::rename(r.join("checkpoint"), &ck).unwrap();
+    copy_dir(&ck, &r.join("checkpoint"));
+    pendulum(&r, 600, true);
+    std::fs::remove_dir_all(r.join("checkpoint")).unwrap();
+    std::fs::rename(&ck, r.join("checkpoint")).unwrap();
+    pendulum(&r, 800, true);
+    let files = lift::logs::tensorboard::event_files(&r).unwrap();
+    assert_eq!(files.len(), 3, "one event file per process");
+    let records = metrics(&r);
+    assert_eq!(records.len(), 200, "the rolled-back records moved aside");
+    let tb = check(
+        "check_tensorboard.py",
+        &[
+            r.as_os_str(),
+            "env_steps".as_ref(),
+            "losses/critic".as_ref(),
+            "eval/mean_return".as_ref(),
+            "updates".as_ref(),
+        ],
+    );
+    assert_eq!(tb["tags"]["updates"]["points"], 200, "{tb}");
+
+    // Export: ONNX Runtime agrees with burn's actor on random rows.
+    let onnx = dir.join("policy.onnx");
+    let out = run_ok(lift().args(["export", "--json", "--run"]).arg(&r).arg("--out").arg(&onnx));
+    let meta = last_json(&out);
+    assert_eq!(meta["task"], "pendulum");
+    assert_eq!(meta["control_period_s"], "0.05");
+    let cases_path = dir.join("cases.json");
+    std::fs::write(&cases_path, cases(&r, 64, 9).to_string()).unwrap();
+    let ort = check("check_onnx.py", &[onnx.as_os_str(), cases_path.as_os_str()]);
+    assert_eq!(ort["rows"], 64);
+    assert!(ort["max_abs_diff"].as_f64().unwrap() <= 1e-5, "{ort}");
+
+    // Plot: one figure per metric family, the return curve drawn in the first colour.
+    let plots = dir.join("plots");
+    let out = run_ok(lift().args(["plot", "--run"]).arg(&r).arg("--out").arg(&plots));
+    let written = last_json(&out);
+    let names: Vec<&str> =
+        written.as_array().unwrap().iter().map(|w| w["figure"].as_str().unwrap()).collect();
+    for f in ["return", "return_wallclock", "episode_length", "losses", "alpha", "throughput"] {
+        assert!(names.contains(&f), "{f} missing from {names:?}");
+    }
+    let png = std::fs::File::open(plots.join("return.png")).unwrap();
+    let mut reader = png::Decoder::new(std::io::BufReader::new(png)).read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    reader.next_frame(&mut buf).unwrap();
+    let c = lift::plot::PALETTE[0];
+    let curve = buf.chunks(3).filter(|p| *p == [c.0, c.1, c.2]).count();
+    assert!(curve > 200, "the evaluation return curve is drawn ({curve} pixels)");
+    let svg = run_ok(lift().args(["plot", "--format", "svg", "--run"]).arg(&r).arg("--out").arg(&plots));
+    assert!(svg.contains("return.svg"));
+    let text = std::fs::read_to_string(plots.join("return.svg")).unwrap();
+    assert!(text.starts_with("<svg") && text.contains("<polyline"), "an SVG with the curve");
+
+    // Bad input: one line each, naming what to fix.
+    let bad = |args: &[&std::ffi::OsStr]| {
+        let (ok, _, err) = run(lift().args(args));
+        assert!(!ok);
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        err
+    };
+    let missing = dir.join("nope").join("policy.onnx");
+    let e = bad(&["export".as_ref(), "--run".as_ref(), r.as_os_str(), "--out".as_ref(), missing.as_os_str()]);
+    assert!(e.contains("does not exist") && e.contains("nope"), "{e}");
+    let empty = dir.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    std::fs::copy(r.join("config.json"), empty.join("config.json")).unwrap();
+    let e =
+        bad(&["export".as_ref(), "--run".as_ref(), empty.as_os_str(), "--out".as_ref(), onnx.as_os_str()]);
+    assert!(e.contains("no checkpoint"), "{e}");
+    let e = bad(&["plot".as_ref(), "--run".as_ref(), dir.join("absent").as_os_str()]);
+    assert!(e.contains("absent") && e.contains("no such run directory"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_humanoid_policy_exports_with_its_layout_and_onnx_runtime_agrees() {
+    crate::support::ctx().expect("adapter");
+    let dir = scratch("t1");
+    let cfg = dir.join("small.toml");
+    std::fs::write(
+        &cfg,
+        "envs = 16\n[train]\nupdates_per_step = 1\nmin_fill = 32\nreplay_capacity = 1024\n\
+         [train.sac]\nactor_hidden = [32, 32]\ncritic_hidden = [32, 32]\nbatch = 32\n",
+    )
+    .unwrap();
+    let r = dir.join("run");
+    run_ok(
+        lift()
+            .args(["pretrain", "--task", "t1-lowdim-joystick", "--steps", "64", "--eval-every", "0"])
+            .args(["--eval-envs", "2", "--config"])
+            .arg(&cfg)
+            .arg("--out")
+            .arg(&r),
+    );
+    let onnx = dir.join("t1.onnx");
+    let meta = last_json(&run_ok(lift().args(["export", "--json", "--run"]).arg(&r).arg("--out").arg(&onnx)));
+    let order: Vec<String> = serde_json::from_str(meta["action_order"].as_str().unwrap()).unwrap();
+    assert_eq!(order.len(), 12);
+    let pose: Vec<f64> = serde_json::from_str(meta["default_joint_pose"].as_str().unwrap()).unwrap();
+    assert_eq!(pose.len(), 12);
+    let layout: Vec<serde_json::Value> = serde_json::from_str(meta["obs_layout"].as_str().unwrap()).unwrap();
+    let width: u64 = layout.iter().map(|f| f["len"].as_u64().unwrap()).sum();
+    let st = lift::rl::checkpoint::read_state(&r).unwrap();
+    assert_eq!(width as usize, st.dims.0, "the layout covers the observation row");
+    assert_eq!(meta["action_scale"], "1", "the low-dim task's action scale");
+    let cases_path = dir.join("cases.json");
+    std::fs::write(&cases_path, cases(&r, 32, 4).to_string()).unwrap();
+    let ort = check("check_onnx.py", &[onnx.as_os_str(), cases_path.as_os_str()]);
+    assert!(ort["max_abs_diff"].as_f64().unwrap() <= 1e-5, "{ort}");
+    assert_eq!(ort["task"], "t1-lowdim-joystick");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_two_trial_optuna_sweep_on_the_pendulum_is_recorded_in_its_journal() {
+    crate::support::ctx().expect("adapter");
+    let dir = scratch("sweep");
+    let space = dir.join("space.json");
+    std::fs::write(
+        &space,
+        r#"{"train.sac.lr_actor": {"name": "FloatDistribution", "attributes": {"low": 1e-4, "high": 1e-3, "log": true}},
+            "train.updates_per_step": {"name": "IntDistribution", "attributes": {"low": 1, "high": 2}}}"#,
+    )
+    .unwrap();
+    let journal = dir.join("journal.log");
+    let optuna = python().with_file_name("optuna");
+    let sweep = |trials: &str, envs: &[(&str, &str)]| {
+        let mut c = lift();
+        c.args(["sweep", "--study", "pendulum-test", "--storage-class", "JournalFileBackend", "--storage"])
+            .arg(&journal)
+            .arg("--space")
+            .arg(&space)
+            .args(["--trials", trials, "--task", "pendulum", "--steps", "200", "--out"])
+            .arg(dir.join("trials"))
+            .arg("--optuna")
+            .arg(&optuna)
+            .args(["--", "--envs", "4", "--eval-every", "0", "--eval-envs", "4", "--no-tensorboard"]);
+        for (k, v) in envs {
+            c.env(k, v);
+        }
+        run(&mut c)
+    };
+    let (ok, stdout, err) = sweep("2", &[]);
+    assert!(ok, "{err}");
+    let summary = last_json(&stdout);
+    assert_eq!(summary["trials"].as_array().unwrap().len(), 2);
+    // A third trial whose run fails (a lost device) is told as a failed trial.
+    let (ok, _, err) = sweep("1", &[("LIFT_FAULT_LOSE_DEVICE_AFTER", "1")]);
+    assert!(ok, "{err}");
+    assert!(err.contains("failed trial"), "{err}");
+    let study = check(
+        "check_sweep.py",
+        &[
+            journal.as_os_str(),
+            "pendulum-test".as_ref(),
+            dir.join("trials").as_os_str(),
+            "2".as_ref(),
+            "1".as_ref(),
+        ],
+    );
+    assert_eq!(study["direction"], "MAXIMIZE");
+    // A parameter no preset has is refused before any trial runs.
+    std::fs::write(&space, r#"{"train.sac.learning_rate": {"name": "FloatDistribution", "attributes": {"low": 0.1, "high": 0.2}}}"#)
+        .unwrap();
+    let (ok, _, err) = sweep("1", &[]);
+    assert!(!ok);
+    assert!(err.contains("learning_rate") && err.contains("--space"), "{err}");
+    let trials = std::fs::read_dir(dir.join("trials")).unwrap().count();
+    assert_eq!(trials, 6, "three runs and their override files, nothing for the refused space");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Whether an RGB pixel has the robot's hue (orange: red well above green, green above blue),
+/// whatever the shading.
+fn orange(p: &[u8]) -> bool {
+    let (r, g, b) = (p[0] as f64, p[1] as f64, p[2] as f64);
+    r > 60.0 && r > 1.4 * g && g > 1.4 * b
+}
+
+#[test]
+fn rendered_frames_show_the_robot_where_the_host_projection_puts_it_and_change_as_it_moves() {
+    let ctx = crate::support::ctx().expect("adapter");
+    let task = lift::envs::TaskConfig::preset("t1-lowdim-joystick").unwrap();
+    let spec = lift::render::RolloutSpec {
+        sim: lift::envs::VecEnv::default_sim(&task),
+        task,
+        steps: 12,
+        seed: 2,
+        width: 160,
+        height: 120,
+        every: 4,
+        contacts: true,
+    };
+    let rec = lift::render::record(ctx, &spec, lift::render::Policy::Random).unwrap();
+    assert_eq!(rec.frames.len(), 4, "the first state and every 4th of 12 steps");
+    let (w, h) = (160usize, 120usize);
+    for (f, (frame, cam)) in rec.frames.iter().zip(&rec.cameras).enumerate() {
+        assert_eq!(frame.len(), 3 * w * h);
+        // The base (the pelvis's collision box) projects (host, f64) onto robot-coloured
+        // pixels: the pipeline's transform agrees with the host camera.
+        let base = rec.bases[f];
+        let (px, py) = cam.project(base, w as u32, h as u32).unwrap();
+        let near = |cx: f64, cy: f64, r: i64| {
+            (-r..=r)
+                .flat_map(move |dy| (-r..=r).map(move |dx| (cx as i64 + dx, cy as i64 + dy)))
+                .filter(|&(x, y)| x >= 0 && y >= 0 && (x as usize) < w && (y as usize) < h)
+                .any(|(x, y)| orange(&frame[(y as usize * w + x as usize) * 3..][..3]))
+        };
+        assert!(near(px, py, 4), "frame {f}: the base at pixel ({px:.0}, {py:.0}) is drawn");
+        let robot_pixels = frame.chunks(3).filter(|p| orange(p)).count();
+        assert!(robot_pixels > 40 && robot_pixels < w * h / 3, "frame {f}: {robot_pixels} robot pixels");
+        // The top-left corner is sky, the bottom rows hold the ground (grey, not sky).
+        assert_eq!(&frame[..3], &lift::render::SKY);
+        let bottom = &frame[(h - 1) * w * 3..];
+        assert!(
+            bottom.chunks(3).all(|p| p != lift::render::SKY && p[0].abs_diff(p[2]) < 40),
+            "frame {f}: ground below"
+        );
+    }
+    // Random actions move the robot: consecutive frames differ.
+    let changed = rec.frames[0].chunks(3).zip(rec.frames[3].chunks(3)).filter(|(a, b)| a != b).count();
+    assert!(changed > 100, "{changed} pixels changed");
+}
+
+#[test]
+fn lift_render_writes_gif_and_png_frames_and_refuses_bad_output_in_one_line() {
+    crate::support::ctx().expect("adapter");
+    let dir = scratch("render");
+    let gif_path = dir.join("roll.gif");
+    let out = run_ok(
+        lift()
+            .args([
+                "render",
+                "--task",
+                "t1-lowdim-joystick",
+                "--policy",
+                "random",
+                "--steps",
+                "6",
+                "--every",
+                "3",
+            ])
+            .args(["--size", "96x64", "--out"])
+            .arg(&gif_path),
+    );
+    assert_eq!(last_json(&out)["frames"], 3);
+    let mut dec = gif::DecodeOptions::new();
+    dec.set_color_output(gif::ColorOutput::RGBA);
+    let mut d = dec.read_info(std::fs::File::open(&gif_path).unwrap()).unwrap();
+    let mut frames = 0;
+    while let Some(f) = d.read_next_frame().unwrap() {
+        assert_eq!((f.width, f.height), (96, 64));
+        assert!(f.buffer.chunks(4).any(|p| orange(p)), "the robot is in the GIF frame");
+        frames += 1;
+    }
+    assert_eq!(frames, 3);
+    let frames_dir = dir.join("frames");
+    run_ok(
+        lift()
+            .args([
+                "render",
+                "--task",
+                "t1-lowdim-joystick",
+                "--steps",
+                "2",
+                "--every",
+                "1",
+                "--size",
+                "64x48",
+                "--out",
+            ])
+            .arg(&frames_dir),
+    );
+    assert!(frames_dir.join("frame_0002.png").exists());
+    let bad = |args: &[&str]| {
+        let (ok, _, err) = run(lift().args(["render"]).args(args));
+        assert!(!ok);
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        err
+    };
+    let e = bad(&["--task", "t1-nope", "--out", dir.join("x.gif").to_str().unwrap()]);
+    assert!(e.contains("t1-nope"), "{e}");
+    let e = bad(&["--task", "t1-lowdim-joystick", "--out", dir.join("missing/x.gif").to_str().unwrap()]);
+    assert!(e.contains("does not exist"), "{e}");
+    let e = bad(&["--run", dir.to_str().unwrap(), "--out", dir.join("x.gif").to_str().unwrap()]);
+    assert!(e.contains("config.json"), "{e}");
+    // Without ffmpeg on PATH an .mp4 is refused before anything runs.
+    let (ok, _, err) = run(lift()
+        .env("PATH", dir.as_os_str())
+        .args(["render", "--task", "t1-lowdim-joystick", "--out"])
+        .arg(dir.join("x.mp4")));
+    assert!(!ok && err.contains("ffmpeg is not installed") && err.trim().lines().count() == 1, "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
