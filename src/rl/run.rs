@@ -79,7 +79,11 @@ pub fn read_config(path: &Path) -> Result<RunConfig, RunError> {
         path: path.to_path_buf(),
         what: crate::io::one_line(&e.to_string()),
     })?;
-    let invalid = |field, what: String| RunError::Invalid { path: path.to_path_buf(), field, what };
+    let invalid = |field, what: String| RunError::Invalid {
+        path: path.to_path_buf(),
+        field,
+        what: crate::io::one_line(&what),
+    };
     if config.envs == 0 {
         return Err(invalid("envs", "must be >= 1".into()));
     }
@@ -506,6 +510,24 @@ mod tests {
         std::fs::remove_dir_all(&dir).unwrap();
         let e = RunDir::open(&dir).unwrap_err().to_string();
         assert!(e.contains("config.json") && e.contains("cannot read"), "{e}");
+    }
+
+    #[test]
+    fn an_invalid_task_in_config_json_is_one_line_even_when_its_names_hold_line_breaks() {
+        // Found by `lift bench fuzz --targets run-config`: a reward-term name with a line break
+        // came back verbatim in the error.
+        let dir = scratch("multiline");
+        let config = RunConfig::new(&request("t1-lowdim-joystick"), TrainBackend::Flex, "test").unwrap();
+        RunDir::create(&dir, &config).unwrap();
+        let path = dir.join(RunDir::CONFIG);
+        let mut v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        v["task_config"]["scales"]["tracking\nlin_vel"] = serde_json::json!(1.0);
+        std::fs::write(&path, v.to_string()).unwrap();
+        let e = RunDir::open(&dir).unwrap_err().to_string();
+        assert!(e.contains("config.json") && e.contains("unknown reward term"), "{e}");
+        assert_eq!(e.lines().count(), 1, "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

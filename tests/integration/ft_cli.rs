@@ -137,6 +137,14 @@ fn finetune_runs_checkpoints_every_epoch_and_a_killed_run_resumes_with_its_env_d
     assert_eq!(st["buffer_rows"], 1000);
     assert_eq!(m.last().unwrap()["epoch"], 3);
     assert_eq!(m.last().unwrap()["env_steps"], 1000);
+    // `lift plot` knows a finetuning run: return, episode length, losses, imagined rollouts.
+    let out_plots = dir.join("plots");
+    let written = crate::support::last_json(&run_ok(
+        lift().args(["plot", "--run"]).arg(&out).arg("--out").arg(&out_plots),
+    ));
+    let names: Vec<&str> =
+        written.as_array().unwrap().iter().map(|w| w["figure"].as_str().unwrap()).collect();
+    assert_eq!(names, ["return", "episode_length", "losses", "rollout"]);
     // The baselines and the ablation run one epoch each: SAC without a model (no rollouts),
     // MBPO with a fresh ensemble, SSRL from scratch, LIFT without a pretrained model.
     for (method, wm_arg, name) in [

@@ -164,6 +164,14 @@ fn export_plot_and_tensorboard_of_a_resumed_pendulum_run_pass_independent_reader
     let e =
         bad(&["export".as_ref(), "--run".as_ref(), empty.as_os_str(), "--out".as_ref(), onnx.as_os_str()]);
     assert!(e.contains("no checkpoint"), "{e}");
+    let e = bad(&[
+        "render".as_ref(),
+        "--run".as_ref(),
+        empty.as_os_str(),
+        "--out".as_ref(),
+        dir.join("r.gif").as_os_str(),
+    ]);
+    assert!(e.contains("no robot to render"), "{e}");
     let e = bad(&["plot".as_ref(), "--run".as_ref(), dir.join("absent").as_os_str()]);
     assert!(e.contains("absent") && e.contains("no such run directory"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
@@ -205,6 +213,20 @@ fn a_humanoid_policy_exports_with_its_layout_and_onnx_runtime_agrees() {
     let ort = check("check_onnx.py", &[onnx.as_os_str(), cases_path.as_os_str()]);
     assert!(ort["max_abs_diff"].as_f64().unwrap() <= 1e-5, "{ort}");
     assert_eq!(ort["task"], "t1-lowdim-joystick");
+    // The run's policy renders; a copy of the run without its checkpoint does not.
+    let out = run_ok(
+        lift()
+            .args(["render", "--steps", "2", "--every", "2", "--size", "64x48", "--run"])
+            .arg(&r)
+            .arg("--out")
+            .arg(dir.join("t1.gif")),
+    );
+    assert_eq!(last_json(&out)["frames"], 2);
+    let empty = dir.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    std::fs::copy(r.join("config.json"), empty.join("config.json")).unwrap();
+    let (ok, _, e) = run(lift().args(["render", "--run"]).arg(&empty).arg("--out").arg(dir.join("e.gif")));
+    assert!(!ok && e.contains("no checkpoint") && e.trim().lines().count() == 1, "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

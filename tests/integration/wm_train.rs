@@ -126,6 +126,12 @@ fn physics_model_training_lowers_heldout_nll_and_four_step_error_and_eval_predic
     assert!(
         svg.starts_with("<svg") && svg.contains("joint_velocities") && svg.contains("known physics alone")
     );
+    // `lift plot` knows a world-model run: NLL and MSE curves, the error against the horizon.
+    let plots = run_dir.join("plots");
+    let written = last_json(&run_ok(lift().args(["plot", "--run"]).arg(&run_dir).arg("--out").arg(&plots)));
+    let names: Vec<&str> =
+        written.as_array().unwrap().iter().map(|w| w["figure"].as_str().unwrap()).collect();
+    assert_eq!(names, ["nll", "holdout_mse", "error_vs_horizon"]);
     // The same log twice: every window stays inside one log, so the errors are the same.
     let mut twice = log.as_os_str().to_owned();
     twice.push(",");
