@@ -2,7 +2,7 @@
 # The main job: a short pretraining of the default task (t1-lowdim-joystick) on whatever adapter
 # is present, its evaluation, its curves (lift plot), a rendered rollout of the policy
 # (lift render) and the exported policy (lift export), all in one run directory whose path is
-# printed last. A few minutes on a 2-core CPU (small networks, 64 envs, 20 k env steps); on a GPU
+# printed last. A few minutes on a 2-core CPU (128-wide networks, 64 envs, 48 k env steps, 2 updates per step); on a GPU
 # the paper's preset at 1,024 envs for 2 M env steps. Override with STEPS=… OUT=… TASK=….
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -16,12 +16,12 @@ OUT="${OUT:-runs/main-$(date +%Y%m%d-%H%M%S)}"
 mkdir -p "$(dirname "$OUT")"
 if $lift info --json | grep -q '"software": *true'; then
   # The CPU preset (docs/rl.md): networks and batch a 2-core machine updates in a few minutes.
-  STEPS="${STEPS:-20000}"
+  STEPS="${STEPS:-48000}"
   cfg="$(mktemp)"
   cat > "$cfg" <<'TOML'
 envs = 64
 [train]
-updates_per_step = 1
+updates_per_step = 2
 min_fill = 1024
 replay_capacity = 100000
 [train.sac]
