@@ -138,9 +138,21 @@ pub fn run(args: SweepArgs) -> Result<()> {
     };
     lift::rl::RunConfig::new(&req, lift::gpu::TrainBackend::Flex, "probe").context("--space")?;
     std::fs::create_dir_all(&args.out).with_context(|| format!("--out {}", args.out.display()))?;
-    let mut create = optuna(&args, "create-study");
-    create.args(["--direction", objective.direction(), "--skip-if-exists"]);
-    output(create, "optuna create-study")?;
+    // Machines starting on one database at once race to create the study (and, on a fresh
+    // database, its tables); the loser's error clears on a retry, which finds the study.
+    let mut attempt = 0;
+    loop {
+        let mut create = optuna(&args, "create-study");
+        create.args(["--direction", objective.direction(), "--skip-if-exists"]);
+        match output(create, "optuna create-study") {
+            Ok(_) => break,
+            Err(e) if attempt < 4 && !e.to_string().contains("not found") => {
+                attempt += 1;
+                std::thread::sleep(std::time::Duration::from_millis(500 * attempt));
+            }
+            Err(e) => return Err(e),
+        }
+    }
     let exe = std::env::current_exe().context("the lift executable")?;
     let mut results = Vec::new();
     for _ in 0..args.trials {
