@@ -12,6 +12,7 @@ mod ft_cli;
 mod ft_judge;
 mod ft_pendulum;
 mod fuzz;
+mod gpu_check;
 mod kill;
 mod layout;
 mod quat_kernel;
