@@ -403,16 +403,15 @@ fn register_font() {
 /// One figure to `path` as PNG or SVG (written atomically).
 pub fn render(spec: &FigureSpec, curves: &[Curve], format: Format, path: &Path) -> Result<(), PlotError> {
     let out = |what: String| PlotError::Output { path: path.to_path_buf(), what };
+    // Text layout needs the font's metrics in both formats.
+    register_font();
     let bytes = match format {
         Format::Svg => {
-            // Text layout needs the font's metrics in SVG too.
-            register_font();
             let mut s = String::new();
             draw(SVGBackend::with_string(&mut s, SIZE).into_drawing_area(), spec, curves).map_err(out)?;
             s.into_bytes()
         }
         Format::Png => {
-            register_font();
             let (w, h) = SIZE;
             let mut rgb = vec![0u8; (w * h * 3) as usize];
             draw(BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area(), spec, curves)

@@ -60,14 +60,7 @@ pub fn run(adapter: &str, args: RenderArgs) -> Result<()> {
             let Some(own) = config.task_config.clone() else {
                 bail!("--run {}: a {} run has no robot to render", run.display(), config.task);
             };
-            if !run.join("checkpoint").join("state.json").exists() {
-                bail!(
-                    "--run {}: no checkpoint yet (train longer or lower --checkpoint-every)",
-                    run.display()
-                );
-            }
-            let st = lift::rl::checkpoint::read_state(run).with_context(at)?;
-            let (learner, _) = lift::rl::checkpoint::load(run, st.dims, &device).with_context(at)?;
+            let (learner, st) = lift::rl::checkpoint::load_saved(run, &device).with_context(at)?;
             let (task, sim) = match &args.task {
                 Some(t) => {
                     let c = TaskConfig::preset(t).context("--task")?;

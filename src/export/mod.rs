@@ -22,8 +22,6 @@ pub enum ExportError {
     Run(#[from] crate::rl::RunError),
     #[error("{0}")]
     Checkpoint(#[from] checkpoint::CheckpointError),
-    #[error("{}: {what}", path.display())]
-    Missing { path: PathBuf, what: String },
     #[error("{0}")]
     Robot(String),
     #[error("{}: {source}", path.display())]
@@ -286,15 +284,7 @@ pub struct Exported {
 /// atomically; its directory must exist).
 pub fn export_run(run_dir: &Path, out: &Path) -> Result<Exported, ExportError> {
     let (_, config) = RunDir::open(run_dir)?;
-    if !run_dir.join(RunDir::CHECKPOINT).join("state.json").exists() {
-        return Err(ExportError::Missing {
-            path: run_dir.join(RunDir::CHECKPOINT),
-            what: "no checkpoint yet: train longer or lower --checkpoint-every".into(),
-        });
-    }
-    let st = checkpoint::read_state(run_dir)?;
-    let device = Device::flex();
-    let (learner, st) = checkpoint::load(run_dir, st.dims, &device)?;
+    let (learner, st) = checkpoint::load_saved(run_dir, &Device::flex())?;
     let policy = Policy::of(&learner);
     let metadata = metadata(&config, st.updates, st.env_steps)?;
     let doc = format!(

@@ -30,7 +30,8 @@ pub struct MetricsLog {
     path: PathBuf,
     tb: Option<tensorboard::EventWriter>,
     step_key: &'static str,
-    skip: &'static [&'static str],
+    /// Fields not sent to TensorBoard: the step key and the spec's `skip`.
+    skip: Vec<&'static str>,
 }
 
 impl MetricsLog {
@@ -54,7 +55,8 @@ impl MetricsLog {
         } else {
             None
         };
-        Ok(Self { out, path, tb, step_key: spec.step_key, skip: spec.skip })
+        let skip = std::iter::once(spec.step_key).chain(spec.skip.iter().copied()).collect();
+        Ok(Self { out, path, tb, step_key: spec.step_key, skip })
     }
 
     pub fn path(&self) -> &Path {
@@ -75,9 +77,7 @@ impl MetricsLog {
         if let Some(tb) = &mut self.tb
             && let Some(step) = value.get(self.step_key).and_then(|s| s.as_i64())
         {
-            let mut skip = vec![self.step_key];
-            skip.extend_from_slice(self.skip);
-            let scalars = tensorboard::scalars_of(&value, &skip);
+            let scalars = tensorboard::scalars_of(&value, &self.skip);
             tb.scalars(step, &scalars).map_err(|e| (tb.path().to_path_buf(), e))?;
         }
         Ok(())

@@ -224,6 +224,17 @@ pub fn read_state(run_dir: &Path) -> Result<CheckpointState, CheckpointError> {
     Ok(st)
 }
 
+/// Load the checkpoint of `run_dir` with the sizes it was saved for (what a run's policy is
+/// read by, without building its task): a run without one yet is an error saying so.
+pub fn load_saved(run_dir: &Path, device: &Device) -> Result<(Learner, CheckpointState), CheckpointError> {
+    let dir = run_dir.join("checkpoint");
+    if !dir.join("state.json").exists() {
+        return Err(bad(&dir, "no checkpoint yet: train longer or lower --checkpoint-every"));
+    }
+    let st = read_state(run_dir)?;
+    load(run_dir, st.dims, device)
+}
+
 /// Load the checkpoint of `run_dir` into a learner for a task of `dims` on `device`.
 pub fn load(
     run_dir: &Path,

@@ -60,9 +60,7 @@ fn pendulum(dir: &Path, steps: usize, resume: bool) {
 /// Random observation rows and burn's deterministic actions for them, from the run's
 /// checkpoint, as the checkers' JSON.
 fn cases(run_dir: &Path, rows: usize, seed: u64) -> serde_json::Value {
-    let st = lift::rl::checkpoint::read_state(run_dir).unwrap();
-    let dev = burn::tensor::Device::flex();
-    let (learner, _) = lift::rl::checkpoint::load(run_dir, st.dims, &dev).unwrap();
+    let (learner, st) = lift::rl::checkpoint::load_saved(run_dir, &burn::tensor::Device::flex()).unwrap();
     let d = st.dims.0;
     let mut rng = Rng::new(seed);
     // Wide enough to reach the normalizer's clip on some entries.
