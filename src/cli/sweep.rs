@@ -71,11 +71,16 @@ fn optuna(args: &SweepArgs, sub: &str) -> Command {
 /// Run a command, returning stdout; a failure is an error with the last stderr line.
 fn output(mut c: Command, what: &str) -> Result<String> {
     let program = c.get_program().to_string_lossy().into_owned();
-    let out = c.output().map_err(|e| match e.kind() {
-        std::io::ErrorKind::NotFound => {
-            anyhow::anyhow!("--optuna {program}: not found (pip install optuna, or point --optuna at it)")
-        }
-        _ => anyhow::anyhow!("{what}: {e}"),
+    // A command that could not start carries its io::Error (so callers tell it from one that
+    // ran and failed).
+    let out = c.output().map_err(|e| {
+        let msg = match e.kind() {
+            std::io::ErrorKind::NotFound => {
+                format!("--optuna {program}: not found (pip install optuna, or point --optuna at it)")
+            }
+            _ => what.to_string(),
+        };
+        anyhow::Error::new(e).context(msg)
     })?;
     if !out.status.success() {
         let err = String::from_utf8_lossy(&out.stderr);
@@ -146,7 +151,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
         create.args(["--direction", objective.direction(), "--skip-if-exists"]);
         match output(create, "optuna create-study") {
             Ok(_) => break,
-            Err(e) if attempt < 4 && !e.to_string().contains("not found") => {
+            Err(e) if attempt < 4 && e.downcast_ref::<std::io::Error>().is_none() => {
                 attempt += 1;
                 std::thread::sleep(std::time::Duration::from_millis(500 * attempt));
             }
