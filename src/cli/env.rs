@@ -37,6 +37,26 @@ pub enum EnvCommand {
         /// Record no env (only the summary: episodes, mean episode length, mean reward).
         #[arg(long)]
         no_record: bool,
+        /// TOML overrides of the task preset (its `[task]` table, as for `lift pretrain --config`).
+        #[arg(long)]
+        config: Option<std::path::PathBuf>,
+        /// Output JSONL file (written atomically).
+        #[arg(long)]
+        out: std::path::PathBuf,
+    },
+    /// Evaluate the task's reward terms with the CPU f64 oracle on states recorded elsewhere
+    /// (MuJoCo orders, mapped by joint name; `scripts/playground_parity.py` writes them):
+    /// a header line {joints, actuator_joints}, then one state per line. Writes one line per
+    /// state: its unscaled terms, contact flags and the scales.
+    Terms {
+        /// Task name (`lift env list`).
+        task: String,
+        /// Input JSONL (see `lift::envs::parity`).
+        #[arg(long)]
+        states: std::path::PathBuf,
+        /// TOML overrides of the task preset (its `[task]` table).
+        #[arg(long)]
+        config: Option<std::path::PathBuf>,
         /// Output JSONL file (written atomically).
         #[arg(long)]
         out: std::path::PathBuf,
@@ -62,7 +82,10 @@ pub fn run(adapter: &str, cmd: EnvCommand) -> Result<()> {
             print!("{}", lift::envs::layout::markdown_for(c.variant, model.nu()));
             Ok(())
         }
-        EnvCommand::Rollout { task, envs, steps, policy, seed, record, no_record, out } => {
+        EnvCommand::Terms { task, states, config, out } => {
+            terms(&task_config(&task, config.as_deref())?, &states, &out)
+        }
+        EnvCommand::Rollout { task, envs, steps, policy, seed, record, no_record, config, out } => {
             let record = if no_record { Vec::new() } else { record };
             if envs == 0 || steps == 0 {
                 bail!("--envs and --steps must be >= 1");
@@ -75,7 +98,7 @@ pub fn run(adapter: &str, cmd: EnvCommand) -> Result<()> {
                 "random" => true,
                 p => bail!("--policy: unknown `{p}` (expected zero or random)"),
             };
-            let config = TaskConfig::preset(&task)?;
+            let config = task_config(&task, config.as_deref())?;
             let ctx = context(adapter)?;
             let mut env = VecEnv::new(&ctx, config, envs).context("creating the task")?;
             env.reset(&ctx, seed)?;
@@ -127,10 +150,13 @@ pub fn run(adapter: &str, cmd: EnvCommand) -> Result<()> {
                 }
             }
             let mean_len = if episodes > 0 { ended_steps as f64 / episodes as f64 } else { f64::NAN };
+            // The scale of every term (`reward = Σ scale · term · ctrl_dt`, then the task's clip).
+            let scales = scales_json(&env.config);
             let summary = json!({
                 "summary": true, "task": task, "policy": policy, "envs": envs, "steps": steps, "seed": seed,
                 "episodes_ended": episodes, "terminated": falls, "truncated": episodes - falls,
                 "mean_episode_length": mean_len, "mean_reward_per_step": reward_sum / (envs * steps) as f64,
+                "scales": scales,
             });
             body.extend_from_slice(summary.to_string().as_bytes());
             body.push(b'\n');
@@ -143,6 +169,69 @@ pub fn run(adapter: &str, cmd: EnvCommand) -> Result<()> {
             Ok(())
         }
     }
+}
+
+/// Every term's scale (`reward = Σ scale · term · ctrl_dt`, then the task's clip), 0 for the
+/// terms the task does not weigh.
+fn scales_json(config: &TaskConfig) -> serde_json::Map<String, serde_json::Value> {
+    config
+        .terms()
+        .iter()
+        .map(|k| (k.to_string(), json!(config.scales.get(*k).copied().unwrap_or(0.0))))
+        .collect()
+}
+
+/// The preset `task` with the `[task]` table of an override file applied.
+fn task_config(task: &str, overrides: Option<&std::path::Path>) -> Result<TaskConfig> {
+    let preset = TaskConfig::preset(task)?;
+    let Some(path) = overrides else { return Ok(preset) };
+    let o = lift::rl::Overrides::load(path).context("--config")?;
+    let config = o.apply("task", &preset).context("--config")?;
+    config.validate().with_context(|| format!("--config {}", path.display()))?;
+    Ok(config)
+}
+
+/// `lift env terms`: the oracle's terms of recorded states.
+fn terms(config: &TaskConfig, states: &std::path::Path, out: &std::path::Path) -> Result<()> {
+    use lift::envs::parity::{OrderMap, StateRecord, StatesHeader};
+    let config = config.clone();
+    let task = config.name.clone();
+    let model = lift::robot::RobotModel::load(&config.robot)?;
+    let terrain = match config.terrain {
+        lift::envs::TerrainKind::Flat => lift::sim::Terrain::default(),
+        lift::envs::TerrainKind::Rough => lift::sim::Terrain::playground_rough(config.terrain_seed),
+    };
+    let ctrl_dt = VecEnv::default_sim(&config).ctrl_dt();
+    let text = std::fs::read_to_string(states).with_context(|| format!("--states {}", states.display()))?;
+    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+    let (_, head) =
+        lines.next().with_context(|| format!("{}: empty (expected a header line)", states.display()))?;
+    let header: StatesHeader =
+        serde_json::from_str(head).map_err(|e| anyhow::anyhow!("{}:1: header: {e}", states.display()))?;
+    let map = OrderMap::new(&model, &header).map_err(|e| anyhow::anyhow!("{}:1: {e}", states.display()))?;
+    let names = config.terms();
+    let mut body = Vec::new();
+    let mut n = 0usize;
+    for (i, line) in lines {
+        let rec: StateRecord =
+            serde_json::from_str(line).map_err(|e| anyhow::anyhow!("{}:{}: {e}", states.display(), i + 1))?;
+        let input = map.input(&rec).map_err(|e| anyhow::anyhow!("{}:{}: {e}", states.display(), i + 1))?;
+        let r = lift::envs::reference::evaluate(&config, &model, &terrain, ctrl_dt, &input);
+        let terms: serde_json::Map<String, serde_json::Value> =
+            names.iter().zip(&r.terms).map(|(k, v)| (k.to_string(), json!(v))).collect();
+        let line = json!({ "terms": terms, "terminated": r.terminated, "upstream": rec.upstream });
+        body.extend_from_slice(line.to_string().as_bytes());
+        body.push(b'\n');
+        n += 1;
+    }
+    let scales = scales_json(&config);
+    body.extend_from_slice(
+        json!({ "summary": true, "task": task, "states": n, "scales": scales }).to_string().as_bytes(),
+    );
+    body.push(b'\n');
+    write_atomic(out, &body)?;
+    eprintln!("{task}: terms of {n} recorded states; wrote {}", out.display());
+    Ok(())
 }
 
 pub fn bench(adapter: &str, task: &str, envs: &[usize], steps: usize, reps: usize) -> Result<()> {

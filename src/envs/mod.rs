@@ -5,6 +5,7 @@ pub mod batch;
 pub mod joystick;
 pub mod joystick_include;
 pub mod layout;
+pub mod parity;
 pub mod pendulum;
 pub mod reference;
 pub mod rng;

@@ -93,3 +93,63 @@ fn an_impossible_replay_or_invalid_sac_setting_is_refused_before_the_run_exists(
         assert!(!out.exists());
     }
 }
+
+#[test]
+fn env_terms_names_the_file_line_and_field_of_bad_states() {
+    let dir = scratch("cli-flags", "env-terms");
+    std::fs::create_dir_all(&dir).unwrap();
+    let model = lift::robot::RobotModel::load("t1_23dof").unwrap();
+    let mut joints = vec!["root".to_string()];
+    joints.extend(
+        model.bodies.iter().filter(|b| b.joint != lift::robot::JointKind::Free).map(|b| b.joint_name.clone()),
+    );
+    let actuators: Vec<String> = model.actuated.iter().map(|&b| model.bodies[b].joint_name.clone()).collect();
+    let header = serde_json::json!({ "joints": joints, "actuator_joints": actuators });
+    let nu = model.nu();
+    let home = model.keyframe("home").unwrap().q.clone();
+    let state = |q: &[f64]| {
+        serde_json::json!({
+            "q": q, "v": vec![0.0; model.nv], "qacc": vec![0.0; model.nv], "actuator_force": vec![0.0; nu],
+            "command": [0.0, 0.0, 0.0], "phase": [0.0, 3.14159], "air_time": [0.0, 0.0],
+            "last_contact": [1.0, 1.0], "swing_peak": [0.0, 0.0],
+            "last_action": vec![0.0; nu], "action": vec![0.0; nu],
+        })
+    };
+    let write = |name: &str, lines: &[serde_json::Value]| {
+        let p = dir.join(name);
+        let text: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
+        std::fs::write(&p, text.join("\n") + "\n").unwrap();
+        p.to_string_lossy().into_owned()
+    };
+    let out = dir.join("terms.jsonl").to_string_lossy().into_owned();
+    let mut wrong = header.clone();
+    wrong["joints"][2] = "Left_Elbow_Twist".into();
+    let f = write("bad-joint.jsonl", &[wrong, state(&home)]);
+    refused(
+        &["env", "terms", "t1-joystick", "--states", &f, "--out", &out],
+        &["bad-joint.jsonl:1", "Left_Elbow_Twist"],
+    );
+    let f = write("short-q.jsonl", &[header.clone(), state(&home), state(&home[..10])]);
+    refused(
+        &["env", "terms", "t1-joystick", "--states", &f, "--out", &out],
+        &["short-q.jsonl:3", "q: 10 values"],
+    );
+    assert!(!std::path::Path::new(&out).exists(), "nothing written on bad input");
+
+    // The home pose 0.2 rad off at the left knee: pose = 0.01 · 0.2² (the T1's knee weight),
+    // joint_deviation_knee = 0.2, and the keyframe itself costs neither.
+    let knee = model.bodies.iter().find(|b| b.joint_name == "Left_Knee_Pitch").unwrap().q_index;
+    let mut bent = home.clone();
+    bent[knee] += 0.2;
+    let f = write("ok.jsonl", &[header, state(&home), state(&bent)]);
+    let (ok, _, err) = run(lift().args(["env", "terms", "t1-joystick", "--states", &f, "--out", &out]));
+    assert!(ok, "{err}");
+    let lines: Vec<serde_json::Value> =
+        std::fs::read_to_string(&out).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(lines.len(), 3);
+    let t = |i: usize, k: &str| lines[i]["terms"][k].as_f64().unwrap();
+    assert_eq!((t(0, "pose"), t(0, "joint_deviation_knee")), (0.0, 0.0));
+    assert!((t(1, "pose") - 0.0004).abs() < 1e-12 && (t(1, "joint_deviation_knee") - 0.2).abs() < 1e-12);
+    assert_eq!(lines[2]["states"], 2);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
