@@ -507,14 +507,7 @@ fn evaluate_playground(
         t[18] += dq.abs();
         let (roll, yaw) = (named(&pg.hip_roll_joints, k), named(&pg.hip_yaw_joints, k));
         if roll || yaw {
-            t[21] += dq.abs()
-                * if g1 {
-                    if roll && c[1] > pg.hip_deviation_threshold { 0.0 } else { 1.0 }
-                } else if c[1].abs() > pg.hip_deviation_threshold {
-                    1.0
-                } else {
-                    0.0
-                };
+            t[21] += dq.abs();
         }
         if named(&pg.knee_joints, k) {
             t[22] += dq.abs();
@@ -526,6 +519,17 @@ fn evaluate_playground(
     if cn >= pg.stand_still_threshold {
         t[18] = 0.0;
     }
+    // joint_deviation_hip. T1: the sum, gated by a lateral command. G1, as upstream computes
+    // it: its (hips, 1) index array broadcasts the per-joint weights (roll 0 under a lateral
+    // command, else 1) against the errors, so every joint's error counts Σ weights times.
+    let (n_roll, n_yaw) = (pg.hip_roll_joints.len() as f64, pg.hip_yaw_joints.len() as f64);
+    t[21] *= if g1 {
+        if c[1] > pg.hip_deviation_threshold { n_yaw } else { n_roll + n_yaw }
+    } else if c[1].abs() > pg.hip_deviation_threshold {
+        1.0
+    } else {
+        0.0
+    };
     t[11] = v_world.truncate().length() * (contact[0] + contact[1]);
     let hmax = pg.max_foot_height;
     t[12] = (pl.z - hmax).abs() * vl.truncate().length().sqrt()

@@ -454,6 +454,9 @@ impl TaskConfig {
             name: "t1-joystick".into(),
             variant: Variant::T1Joystick,
             robot: "t1_23dof".into(),
+            // Upstream's position actuators inherit the joint range as their ctrlrange, which
+            // MuJoCo clamps the PD target to (docs/tasks.md, "Parity").
+            clip_target: true,
             gait_frequency: [1.25, 1.75],
             base_height_target: 0.665,
             randomization: Randomization {
@@ -552,6 +555,7 @@ impl TaskConfig {
             name: "g1-joystick".into(),
             variant: Variant::G1Joystick,
             robot: "g1_29dof".into(),
+            clip_target: true,
             keyframe: "knees_bent".into(),
             action_scale: 0.5,
             push_magnitude: [0.1, 2.0],

@@ -241,6 +241,54 @@ fn air_time_is_rewarded_at_first_contact_above_its_threshold() {
 }
 
 #[test]
+fn hip_deviation_counts_as_upstream_computes_it() {
+    // Hip roll/yaw errors 0.1, −0.2, 0.05, 0 (sum 0.35) under three commands. T1: the sum
+    // when |c_y| > 0.1, else 0. G1 (upstream's (4, 1) index array broadcast against the
+    // 4 weights): 4 × the sum, or 2 × the sum when c_y > 0.1 (roll weights 0); c_y < −0.1 is
+    // not lateral there.
+    let ctx = crate::support::ctx().expect("adapter");
+    for (task, joints, want) in [
+        (
+            "t1-joystick",
+            ["Left_Hip_Roll", "Left_Hip_Yaw", "Right_Hip_Roll", "Right_Hip_Yaw"],
+            [0.0, 0.35, 0.35],
+        ),
+        (
+            "g1-joystick",
+            ["left_hip_roll_joint", "left_hip_yaw_joint", "right_hip_roll_joint", "right_hip_yaw_joint"],
+            [1.4, 0.7, 1.4],
+        ),
+    ] {
+        let config = quiet(task);
+        let mut env = VecEnv::new(ctx, config.clone(), 3).unwrap();
+        env.reset(ctx, 1).unwrap();
+        let model = env.sim.model.clone();
+        let base = standing(&model, &config);
+        let home = model.keyframe(&config.keyframe).unwrap().q.clone();
+        let at = |name: &str| home[model.bodies.iter().find(|b| b.joint_name == name).unwrap().q_index];
+        let set: Vec<(&str, f64)> =
+            joints.iter().zip([0.1, -0.2, 0.05, 0.0]).map(|(j, d)| (*j, at(j) + d)).collect();
+        let mut inputs = vec![base.clone(), base.clone(), base];
+        for (s, cy) in inputs.iter_mut().zip([0.0, 0.5, -0.5]) {
+            s.q = with_joints(&model, &s.q, &set);
+            s.command = [0.3, cy, 0.0];
+        }
+        let out = observe(ctx, &env, &inputs);
+        let k = term("joint_deviation_hip");
+        for ((g, s), w) in out.iter().zip(&inputs).zip(want) {
+            let cpu = evaluate(&config, &model, &Terrain::default(), CTRL_DT, s).terms[k];
+            assert!((cpu - w).abs() < 1e-9, "{task} c_y {}: oracle {cpu} vs {w}", s.command[1]);
+            assert!(
+                (g.terms[k] as f64 - w).abs() < 1e-5,
+                "{task} c_y {}: kernel {} vs {w}",
+                s.command[1],
+                g.terms[k]
+            );
+        }
+    }
+}
+
+#[test]
 fn g1_contact_force_penalty_counts_the_vertical_force_above_500_newtons() {
     let ctx = crate::support::ctx().expect("adapter");
     let config = quiet("g1-joystick");
@@ -504,5 +552,40 @@ fn velocity_tracking_error_reads_command_and_base_velocity_of_every_layout() {
         assert!((t[1][1] - 0.3).abs() < 2e-4, "{name}: yaw-rate error {}", t[1][1]);
         // The forward speed is the body-frame v_x (the base is upright and unrotated here).
         assert!((t[0][2] - 0.3).abs() < 2e-4 && t[1][2].abs() < 2e-4, "{name}: forward speed {t:?}");
+    }
+}
+
+/// Upstream's `<position inheritrange="1">` actuators clamp ctrl to the joint range, so the
+/// Playground presets clamp the PD target there: ±1 actions give clamp(q0 + scale · a, range),
+/// and some of them leave the range (T1 scale 1.0, G1 0.5).
+#[test]
+fn playground_pd_targets_are_clamped_to_the_joint_range_as_upstream() {
+    let ctx = crate::support::ctx().expect("adapter");
+    for task in ["t1-joystick", "g1-joystick"] {
+        let config = quiet(task);
+        assert!(config.clip_target, "{task}");
+        let model = RobotModel::load(&config.robot).unwrap();
+        let home = model.keyframe(&config.keyframe).unwrap().clone();
+        let q0: Vec<f64> = model.actuated_q_indices().iter().map(|&i| home.q[i]).collect();
+        let ranges: Vec<(f64, f64)> =
+            model.actuated.iter().map(|&b| model.bodies[b].limit.unwrap()).collect();
+        let (n, nu) = (2, model.nu());
+        let actions: Vec<f32> = (0..n * nu).map(|i| if i < nu { 1.0 } else { -1.0 }).collect();
+        let mut env = VecEnv::new(ctx, config.clone(), n).unwrap();
+        env.reset(ctx, 1).unwrap();
+        env.write_actions(ctx, &actions).unwrap();
+        env.apply_actions(ctx);
+        let ctrl = env.sim.state.ctrl.read(ctx).unwrap();
+        let mut clamped = 0;
+        for e in 0..n {
+            for k in 0..nu {
+                let raw = q0[k] + config.action_scale * actions[e * nu + k] as f64;
+                let want = raw.clamp(ranges[k].0, ranges[k].1);
+                clamped += (want != raw) as usize;
+                let got = ctrl[k * n + e] as f64;
+                assert!((got - want).abs() < 1e-6, "{task} env {e} joint {k}: {got} vs {want}");
+            }
+        }
+        assert!(clamped > 0, "{task}: no target left the joint range");
     }
 }

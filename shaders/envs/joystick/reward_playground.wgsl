@@ -55,8 +55,8 @@ fn reward_terms_pg(s: Sensors, done: bool, first: vec2<f32>, air: vec2<f32>, pea
     var limits = 0.0;
     var pose = 0.0;
     let soft = tp.soft_limit_factor;
-    let hip_gate = select(0.0, 1.0, abs(c.y) > tp.hip_deviation_threshold);
-    let roll_w = select(1.0, 0.0, c.y > tp.hip_deviation_threshold);
+    var n_roll = 0.0;
+    var n_yaw = 0.0;
     for (var k = 0u; k < NU; k++) {
         let tau = aux[si(A_ACT + k)];
         let qd = jqd(k);
@@ -72,12 +72,10 @@ fn reward_terms_pg(s: Sensors, done: bool, first: vec2<f32>, air: vec2<f32>, pea
         dev_all += abs(dq);
         let grp = joints[k].group;
         if ((grp & (JOINT_HIP_ROLL | JOINT_HIP_YAW)) != 0u) {
-            if (g1) {
-                hip += abs(dq) * select(1.0, roll_w, (grp & JOINT_HIP_ROLL) != 0u);
-            } else {
-                hip += abs(dq) * hip_gate;
-            }
+            hip += abs(dq);
         }
+        n_roll += select(0.0, 1.0, (grp & JOINT_HIP_ROLL) != 0u);
+        n_yaw += select(0.0, 1.0, (grp & JOINT_HIP_YAW) != 0u);
         if ((grp & JOINT_KNEE) != 0u) {
             knee += abs(dq);
         }
@@ -122,6 +120,14 @@ fn reward_terms_pg(s: Sensors, done: bool, first: vec2<f32>, air: vec2<f32>, pea
     let fl = abs(dot(foot_force_left(), kin_rot[FRAME_LEFT_FOOT][2]));
     let fr = abs(dot(foot_force_right(), kin_rot[FRAME_RIGHT_FOOT][2]));
     term(TERM_CONTACT_FORCE, max(fl - tp.max_contact_force, 0.0) + max(fr - tp.max_contact_force, 0.0));
+    // T1: gated by a lateral command. G1, as upstream computes it: its (hips, 1) index array
+    // broadcasts the weights (roll 0 under a lateral command, else 1) against the errors, so
+    // each error counts Σ weights times (TASKS_REFERENCE.md §3, docs/tasks.md).
+    if (g1) {
+        hip *= select(n_roll + n_yaw, n_yaw, c.y > tp.hip_deviation_threshold);
+    } else {
+        hip *= select(0.0, 1.0, abs(c.y) > tp.hip_deviation_threshold);
+    }
     term(TERM_JOINT_DEVIATION_HIP, hip);
     term(TERM_JOINT_DEVIATION_KNEE, knee);
     term(TERM_DOF_POS_LIMITS, limits);
