@@ -18,7 +18,17 @@ fn the_gpu_check_script_runs_in_its_quick_form_on_the_software_adapter() {
     let stdout = String::from_utf8_lossy(&run.stdout);
     assert!(run.status.success(), "{stdout}");
     assert!(!stdout.contains("FAILED"), "{stdout}");
-    let steps = ["info", "bench_sim", "bench_env", "bench_sac", "bench_wm", "bench_rollout"];
+    let steps = [
+        "info",
+        "bench_sim",
+        "bench_sim_g1",
+        "bench_env",
+        "bench_env_g1",
+        "bench_sac_256",
+        "bench_wm",
+        "bench_rollout",
+        "pretrain",
+    ];
     for s in steps {
         assert!(stdout.contains(&format!("gpu_check: {s} ok")), "{s}: {stdout}");
         let text = std::fs::read_to_string(out.join(format!("{s}.json"))).unwrap();
@@ -26,5 +36,18 @@ fn the_gpu_check_script_runs_in_its_quick_form_on_the_software_adapter() {
             serde_json::from_str(&text).unwrap_or_else(|e| panic!("{s}.json: {e}: {text}"));
         assert!(v.is_object() || v.is_array(), "{s}.json");
     }
+    // The one summary holds every step with its document.
+    let text = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&text).unwrap_or_else(|e| panic!("summary.json: {e}"));
+    assert_eq!(summary["quick"], true);
+    let got = summary["steps"].as_object().unwrap();
+    assert_eq!(got.len(), steps.len(), "{text}");
+    for s in steps {
+        assert_eq!(got[s]["status"], "ok", "{s}");
+        assert!(got[s]["result"].is_object() || got[s]["result"].is_array(), "{s}");
+    }
+    // The pretraining step reports its last metrics row.
+    assert!(got["pretrain"]["result"]["env_steps"].as_u64().unwrap() > 0, "{}", got["pretrain"]);
     std::fs::remove_dir_all(&out).unwrap();
 }
