@@ -137,24 +137,6 @@ def upstream_env(robot: str, menagerie: Path | None):
     return env
 
 
-# Upstream's contact settings replaced by lift's (docs/contact.md), one at a time, to find which
-# difference of the contact model moves a term: `--upstream-contact solimp,solver`.
-CONTACT_VARIANTS = ("solimp", "solver")
-
-
-def make_upstream_contact_like_lift(env, what: list[str]) -> None:
-    from mujoco import mjx
-
-    m = env.mj_model
-    if "solimp" in what:  # lift: constant impedance 0.95 (MuJoCo: 0.9 at the surface → 0.95 at 1 mm)
-        m.geom_solimp[:, :2] = 0.95
-        m.pair_solimp[:, :2] = 0.95
-    # (lift's elliptic cone cannot be tried: MJX has no elliptic cone for the condim-1 pairs.)
-    if "solver" in what:  # lift: a converged solve (30 PGS sweeps); upstream: Newton, 3 iterations
-        m.opt.iterations, m.opt.ls_iterations = 30, 30
-    env._mjx_model = mjx.put_model(m, impl="jax")
-
-
 def check_inertia_explicit(env) -> None:
     """Recompile the task XML with inertiafromgeom="false": a body whose inertia came from its
     (placeholder) geoms would then fail to compile or change mass."""
@@ -566,7 +548,6 @@ def main() -> None:
     ap.add_argument("--adapter", default=None, help="LIFT_ADAPTER for the lift runs (default: as set)")
     ap.add_argument("--menagerie", type=Path, default=None, help="a mujoco_menagerie checkout")
     ap.add_argument("--placeholder-meshes", type=Path, default=None, help="write placeholder meshes here and use it as the menagerie")
-    ap.add_argument("--upstream-contact", default="", help="replace upstream's contact settings by lift's: solimp,solver (diagnosis)")
     ap.add_argument("--cache", type=Path, default=None, help="keep upstream's rollouts here and reuse them")
     ap.add_argument("--upstream-only", action="store_true", help="only run (and cache) upstream")
     ap.add_argument("--markdown", type=Path, default=None, help="also write the tables to this file")
@@ -612,16 +593,8 @@ def main() -> None:
         f"steps; seed {a.seed}; menagerie: {'placeholder meshes' if a.placeholder_meshes else menagerie or mjx_env.MENAGERIE_PATH}.\n"
     )
     all_bad = {}
-    variant = [v for v in a.upstream_contact.split(",") if v]
-    for v in variant:
-        if v not in CONTACT_VARIANTS:
-            fail(f"--upstream-contact: unknown `{v}` (expected some of {', '.join(CONTACT_VARIANTS)})")
-    if variant and a.cache is not None:
-        a.cache = a.cache / ("contact-" + "-".join(sorted(variant)))
     for r in robots:
         env = upstream_env(r, menagerie)
-        if variant:
-            make_upstream_contact_like_lift(env, variant)
         for p in policies:
             ukeys, ut, ud, _ = cached_upstream(a, env, r, p, states=False)
             recs = cached_upstream(a, env, r, p, states=True)[3] if a.state_envs > 0 else []
