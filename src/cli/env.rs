@@ -194,14 +194,10 @@ fn task_config(task: &str, overrides: Option<&std::path::Path>) -> Result<TaskCo
 /// `lift env terms`: the oracle's terms of recorded states.
 fn terms(config: &TaskConfig, states: &std::path::Path, out: &std::path::Path) -> Result<()> {
     use lift::envs::parity::{OrderMap, StateRecord, StatesHeader};
-    let config = config.clone();
-    let task = config.name.clone();
+    let task = &config.name;
     let model = lift::robot::RobotModel::load(&config.robot)?;
-    let terrain = match config.terrain {
-        lift::envs::TerrainKind::Flat => lift::sim::Terrain::default(),
-        lift::envs::TerrainKind::Rough => lift::sim::Terrain::playground_rough(config.terrain_seed),
-    };
-    let ctrl_dt = VecEnv::default_sim(&config).ctrl_dt();
+    let terrain = config.terrain_model();
+    let ctrl_dt = VecEnv::default_sim(config).ctrl_dt();
     let text = std::fs::read_to_string(states).with_context(|| format!("--states {}", states.display()))?;
     let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
     let (_, head) =
@@ -216,7 +212,7 @@ fn terms(config: &TaskConfig, states: &std::path::Path, out: &std::path::Path) -
         let rec: StateRecord =
             serde_json::from_str(line).map_err(|e| anyhow::anyhow!("{}:{}: {e}", states.display(), i + 1))?;
         let input = map.input(&rec).map_err(|e| anyhow::anyhow!("{}:{}: {e}", states.display(), i + 1))?;
-        let r = lift::envs::reference::evaluate(&config, &model, &terrain, ctrl_dt, &input);
+        let r = lift::envs::reference::evaluate(config, &model, &terrain, ctrl_dt, &input);
         let terms: serde_json::Map<String, serde_json::Value> =
             names.iter().zip(&r.terms).map(|(k, v)| (k.to_string(), json!(v))).collect();
         let line = json!({ "terms": terms, "terminated": r.terminated, "upstream": rec.upstream });
@@ -224,7 +220,7 @@ fn terms(config: &TaskConfig, states: &std::path::Path, out: &std::path::Path) -
         body.push(b'\n');
         n += 1;
     }
-    let scales = scales_json(&config);
+    let scales = scales_json(config);
     body.extend_from_slice(
         json!({ "summary": true, "task": task, "states": n, "scales": scales }).to_string().as_bytes(),
     );

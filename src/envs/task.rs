@@ -618,6 +618,14 @@ impl TaskConfig {
         }
     }
 
+    /// The terrain the task's envs stand on (flat, or the seeded rough heightfield).
+    pub fn terrain_model(&self) -> crate::sim::Terrain {
+        match self.terrain {
+            TerrainKind::Flat => crate::sim::Terrain::default(),
+            TerrainKind::Rough => crate::sim::Terrain::playground_rough(self.terrain_seed),
+        }
+    }
+
     /// Observation sizes (actor, privileged, world-model state) for a robot with `nu` actuated
     /// joints (the low-dim layouts are for 12), from the layout tables (`envs::layout`).
     pub fn dims_for(&self, nu: usize) -> (usize, usize, usize) {

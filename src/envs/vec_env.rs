@@ -5,14 +5,14 @@
 
 use crate::gpu::{GpuBuffer, GpuContext, uniform_buffer};
 use crate::robot::RobotModel;
-use crate::sim::{SimConfig, Simulator, Terrain};
+use crate::sim::{SimConfig, Simulator};
 
 use super::EnvError;
 use super::joystick::{
     FLAG_FORCE_RESET, FrameParams, JointParams, JoystickKernels, TaskBuffers, TaskParams, frames,
     joint_params, task_params, task_slots,
 };
-use super::task::{TaskConfig, TerrainKind};
+use super::task::TaskConfig;
 
 /// Everything the kernels wrote for one env after a step (see `VecEnv::read`).
 #[derive(Clone, Debug, PartialEq)]
@@ -109,10 +109,7 @@ impl VecEnv {
             })?
             .clone();
         let default_q: Vec<f64> = model.actuated_q_indices().iter().map(|&i| home.q[i]).collect();
-        let terrain = match config.terrain {
-            TerrainKind::Flat => Terrain::default(),
-            TerrainKind::Rough => Terrain::playground_rough(config.terrain_seed),
-        };
+        let terrain = config.terrain_model();
         let set = frames(&model, &config)?;
         let joints = joint_params(&model, &config, &default_q)?;
         let params =
