@@ -183,7 +183,13 @@ impl Replay {
         let (pos, capacity) = (self.pos, self.capacity);
         let first = n.min(capacity - pos);
         let mut new = batch.fields().map(|t| t.clone()).into_iter();
-        self.data = self.data.clone().map(|name, f| {
+        // Take the stored tensors out (a one-row stand-in meanwhile) so that each is uniquely
+        // owned and `slice_assign` writes in place: on burn's CPU backend a shared tensor is
+        // copied whole first, which cost about a second per insert at 1,000,000 transitions.
+        let dims = (self.data.obs.dims()[1], self.data.privileged.dims()[1], self.data.action.dims()[1]);
+        let stand_in = Batch::zeros(1, dims, &self.data.obs.device());
+        let data = std::mem::replace(&mut self.data, stand_in);
+        self.data = data.map(|name, f| {
             let b = new.next().expect("one tensor per field");
             let d = f.dims()[1];
             assert_eq!(b.dims(), [n, d], "replay field `{name}`: shape");
