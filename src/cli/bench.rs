@@ -67,6 +67,10 @@ pub enum BenchCommand {
         updates: usize,
         #[arg(long, default_value_t = 3, value_parser = super::count_or_zero)]
         warmup: usize,
+        /// The plain burn path (autodiff, burn's AdamW) instead of the fused host operations
+        /// the CPU backend (flex) trains with by default; other backends always run plain.
+        #[arg(long)]
+        plain: bool,
     },
     /// The training loop's data path per env step: host rows (read back, uploaded to burn's
     /// CPU backend) against device tensors (burn's wgpu backend on the simulator's device).
@@ -236,7 +240,7 @@ pub fn run(adapter: &str, cmd: BenchCommand) -> Result<()> {
             println!("{}", serde_json::to_string_pretty(&out)?);
             Ok(())
         }
-        BenchCommand::Sac { batch, nets, task, backend, updates, warmup } => {
+        BenchCommand::Sac { batch, nets, task, backend, updates, warmup, plain } => {
             if batch == 0 || updates == 0 {
                 bail!("--batch and --updates must be positive");
             }
@@ -265,10 +269,12 @@ pub fn run(adapter: &str, cmd: BenchCommand) -> Result<()> {
             sac.sac.actor_hidden = actor.clone();
             sac.sac.critic_hidden = critic.clone();
             sac.sac.batch = batch;
+            sac.sac.fused = !plain;
+            let ops = if !plain && backend == TrainBackend::Flex { "fused" } else { "plain" };
             let secs = lift::rl::train_probe::time_sac_updates(&device, &sac.sac, (o, p, a), warmup, updates);
-            eprintln!("{backend}: {:.1} ms per SAC update ({:.2} updates/s)", secs * 1e3, 1.0 / secs);
+            eprintln!("{backend} ({ops}): {:.1} ms per SAC update ({:.2} updates/s)", secs * 1e3, 1.0 / secs);
             let out = serde_json::json!({
-                "bench": "sac_update", "backend": backend.to_string(), "adapter": ctx.summary.name,
+                "bench": "sac_update", "backend": backend.to_string(), "ops": ops, "adapter": ctx.summary.name,
                 "task": task, "dims": {"obs": o, "privileged": p, "action": a},
                 "actor_hidden": actor, "critic_hidden": critic, "batch": batch, "updates": updates,
                 "seconds_per_update": secs, "updates_per_second": 1.0 / secs,

@@ -72,9 +72,8 @@ impl Policy {
                 clip: n.clip as f32,
             }
         });
-        let layers = learner
-            .sac
-            .actor
+        let actor = learner.sac.actor();
+        let layers = actor
             .net()
             .layers()
             .iter()

@@ -42,6 +42,9 @@ impl Default for PendulumRun {
                     init_log_alpha: -1.0,
                     reward_scale: 0.1,
                     batch: 256,
+                    fused: true,
+                    actor_output_scale: 1.0,
+                    actor_init_log_std: None,
                 },
             },
         }
@@ -54,6 +57,8 @@ pub struct PendulumReport {
     pub eval_return: f64,
     pub env_steps: usize,
     pub updates: u64,
+    /// Whether the updates took the fused host path (`rl::fused`).
+    pub fused: bool,
     pub last_losses: Losses,
     pub seconds: f64,
 }
@@ -86,6 +91,7 @@ pub fn learn_pendulum(
         eval_return,
         env_steps: run.train.iterations * run.envs,
         updates: learner.sac.updates,
+        fused: learner.sac.is_fused(),
         last_losses: last,
         seconds: t0.elapsed().as_secs_f64(),
     })

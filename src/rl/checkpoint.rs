@@ -189,10 +189,10 @@ pub fn save_with(
     std::fs::create_dir_all(&tmp).map_err(io(&tmp))?;
     let s = &learner.sac;
     let rec = |name: &str, r: Result<(), burn::store::RecordError>| r.map_err(record(&tmp.join(name)));
-    rec("actor.bpk", s.actor.clone().save_file(tmp.join("actor.bpk")))?;
-    rec("critic.bpk", s.critic.clone().save_file(tmp.join("critic.bpk")))?;
-    rec("target.bpk", s.target.clone().save_file(tmp.join("target.bpk")))?;
-    rec("temperature.bpk", s.temperature.clone().save_file(tmp.join("temperature.bpk")))?;
+    rec("actor.bpk", s.actor().save_file(tmp.join("actor.bpk")))?;
+    rec("critic.bpk", s.critic().save_file(tmp.join("critic.bpk")))?;
+    rec("target.bpk", s.target().save_file(tmp.join("target.bpk")))?;
+    rec("temperature.bpk", s.temperature().save_file(tmp.join("temperature.bpk")))?;
     let (oa, oc, ot) = s.optimizer_records();
     rec("opt_actor.bin", oa.save(tmp.join("opt_actor.bin")))?;
     rec("opt_critic.bin", oc.save(tmp.join("opt_critic.bin")))?;
@@ -254,13 +254,15 @@ pub fn load(
     let load = |name: &str| dir.join(name);
     let s = &mut learner.sac;
     let m = |name: &str, e: burn::store::RecordError| record(&load(name))(e);
-    s.actor = s.actor.clone().try_load_file(load("actor.bpk")).map_err(|e| m("actor.bpk", e))?;
-    s.critic = s.critic.clone().try_load_file(load("critic.bpk")).map_err(|e| m("critic.bpk", e))?;
-    s.target = s.target.clone().try_load_file(load("target.bpk")).map_err(|e| m("target.bpk", e))?.no_grad();
-    s.temperature =
-        s.temperature.clone().try_load_file(load("temperature.bpk")).map_err(|e| m("temperature.bpk", e))?;
+    let actor = s.actor().try_load_file(load("actor.bpk")).map_err(|e| m("actor.bpk", e))?;
+    let critic = s.critic().try_load_file(load("critic.bpk")).map_err(|e| m("critic.bpk", e))?;
+    let target = s.target().try_load_file(load("target.bpk")).map_err(|e| m("target.bpk", e))?;
+    let temperature =
+        s.temperature().try_load_file(load("temperature.bpk")).map_err(|e| m("temperature.bpk", e))?;
+    s.set_networks(actor, critic, target, temperature);
     let opt = |name: &str| OptimizerRecord::load(load(name)).map_err(|e| m(name, e));
-    s.load_optimizer_records(opt("opt_actor.bin")?, opt("opt_critic.bin")?, opt("opt_alpha.bin")?);
+    s.load_optimizer_records(opt("opt_actor.bin")?, opt("opt_critic.bin")?, opt("opt_alpha.bin")?)
+        .map_err(|e| bad(&dir, e))?;
     s.updates = st.updates;
     let dev = s.device.clone();
     let norm = |n: &(f64, Vec<f32>, Vec<f32>), d: usize, what: &str| {
@@ -363,7 +365,7 @@ mod tests {
         let (mut c, _) = load(&dir, dims, &dev).unwrap();
         let fresh = Learner::new(config().sac, dims, &dev, true);
         let (r0, r1, r2) = fresh.sac.optimizer_records();
-        c.sac.load_optimizer_records(r0, r1, r2);
+        c.sac.load_optimizer_records(r0, r1, r2).unwrap();
         let next = batch(&adev);
         adev.seed(9);
         let la = a.sac.update(next.clone());

@@ -7,6 +7,7 @@ pub mod check;
 pub mod checkpoint;
 pub mod dist;
 mod error;
+pub mod fused;
 mod learner;
 pub mod normalizer;
 pub mod overrides;

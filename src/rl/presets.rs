@@ -35,6 +35,9 @@ pub fn preset(name: &str) -> Option<(usize, TrainConfig)> {
                     init_log_alpha: log_alpha,
                     reward_scale: scale,
                     batch,
+                    fused: true,
+                    actor_output_scale: 1.0,
+                    actor_init_log_std: None,
                 },
             },
         )
@@ -46,6 +49,18 @@ pub fn preset(name: &str) -> Option<(usize, TrainConfig)> {
         "joystick" => paper(4096, 16384, 19, 0.982, 0.002, [1.70e-4, 1.88e-4, 6.44e-4], 0.40, -3.00, 16.0),
         "t1-joystick-flat" => {
             paper(4096, 16384, 16, 0.982, 0.007, [2.05e-4, 1.37e-4, 6.41e-4], 0.17, -6.05, 32.0)
+        }
+        // Not from the paper: the T1LowDim row scaled to a 2-core CPU (issue 13's one-hour
+        // learning curve, docs/PERF.md): 256 envs, 256-256 networks, batch 512, UTD 2, learning
+        // rates 3e-4 (the common SAC default, for the smaller networks), a 4,096-row warm-up.
+        "cpu-small" => {
+            let (_, mut t) = paper(256, 512, 2, 0.987, 0.024, [3e-4, 3e-4, 9.97e-3], 0.50, -3.35, 1.0);
+            t.sac.actor_hidden = vec![256, 256];
+            t.sac.critic_hidden = vec![256, 256];
+            t.min_fill = 4096;
+            t.sac.actor_output_scale = 0.01;
+            t.sac.actor_init_log_std = Some(-1.9);
+            (256, t)
         }
         "pendulum" => {
             let run = super::check::PendulumRun::default();
@@ -68,5 +83,5 @@ pub fn for_task(task: &str) -> &str {
     }
 }
 
-pub const PRESETS: [&str; 5] =
-    ["t1-lowdim-joystick", "t1-lowdim-sim-finetune", "joystick", "t1-joystick-flat", "pendulum"];
+pub const PRESETS: [&str; 6] =
+    ["t1-lowdim-joystick", "t1-lowdim-sim-finetune", "joystick", "t1-joystick-flat", "cpu-small", "pendulum"];

@@ -10,8 +10,10 @@ use burn::tensor::{Device, Distribution, Tensor, TensorData};
 pub use crate::nn::Mlp;
 
 use super::dist::{mean_action, sample_tanh_gaussian};
+use super::fused::{AdamEntry, FusedSac, HostBatch, adam_entries, adam_from_record, adam_read, adam_record};
 use super::polyak::polyak_update;
 use super::replay::Batch;
+use crate::nn::host::HostMlp;
 
 /// The policy: observation → (pre-squash mean, log-std) of each action dimension.
 #[derive(Module, Debug)]
@@ -20,16 +22,36 @@ pub struct Actor {
 }
 
 impl Actor {
-    pub fn new(obs: usize, hidden: &[usize], act: usize, device: &Device) -> Self {
+    /// The output layer's initial parameters scaled by `output_scale`, and its log-σ biases set
+    /// to `init_log_std` when given (`SacConfig::actor_output_scale`, `actor_init_log_std`).
+    pub fn new(
+        obs: usize,
+        hidden: &[usize],
+        act: usize,
+        output_scale: f64,
+        init_log_std: Option<f64>,
+        device: &Device,
+    ) -> Self {
         let mut sizes = vec![obs];
         sizes.extend(hidden);
         sizes.push(2 * act);
-        Self { net: Mlp::new(&sizes, device) }
+        let mut net = Mlp::new(&sizes, device);
+        if output_scale != 1.0 {
+            net = net.scale_output_layer(output_scale);
+        }
+        if let Some(v) = init_log_std {
+            net = net.set_output_bias(act..2 * act, v);
+        }
+        Self { net }
     }
 
     /// The MLP: its output is [μ | log σ].
     pub fn net(&self) -> &Mlp {
         &self.net
+    }
+
+    fn with_host(self, host: &HostMlp) -> Self {
+        Self { net: self.net.with_host(host) }
     }
 
     pub fn forward(&self, obs: Tensor<2>) -> (Tensor<2>, Tensor<2>) {
@@ -52,6 +74,23 @@ impl Critic {
         sizes.extend(hidden);
         sizes.push(1);
         Self { q1: Mlp::new(&sizes, device), q2: Mlp::new(&sizes, device) }
+    }
+
+    /// The two Q networks.
+    pub fn nets(self) -> [Mlp; 2] {
+        [self.q1, self.q2]
+    }
+
+    fn to_host(&self) -> [HostMlp; 2] {
+        [self.q1.to_host(), self.q2.to_host()]
+    }
+
+    fn with_host(self, host: &[HostMlp; 2]) -> Self {
+        Self { q1: self.q1.with_host(&host[0]), q2: self.q2.with_host(&host[1]) }
+    }
+
+    fn param_ids(&self) -> [Vec<burn::module::ParamId>; 2] {
+        [self.q1.param_ids(), self.q2.param_ids()]
     }
 
     pub fn forward(&self, privileged: Tensor<2>, action: Tensor<2>) -> (Tensor<2>, Tensor<2>) {
@@ -81,6 +120,30 @@ pub struct SacConfig {
     pub init_log_alpha: f64,
     pub reward_scale: f64,
     pub batch: usize,
+    /// Update with the fused host operations (`rl::fused`) where the networks live on burn's
+    /// CPU backend (flex); false keeps the plain burn path (autodiff, burn's AdamW) everywhere.
+    /// Both compute the same update (tests/integration/sac_fused.rs) and write the same files.
+    #[serde(default = "fused_default")]
+    pub fused: bool,
+    /// The actor's output layer starts with burn's initial weights and bias times this (1:
+    /// burn's U(±1/√fan-in) as everywhere else). A small value starts the policy at μ ≈ 0 — the
+    /// default pose, where the clipped humanoid rewards are positive — instead of wherever the
+    /// random output layer points (docs/PERF.md, the one-hour CPU learning curve).
+    #[serde(default = "one")]
+    pub actor_output_scale: f64,
+    /// Start every action dimension's log σ here (the log-σ half of the output bias); `None`:
+    /// burn's initial bias. With a small `actor_output_scale`, −1.9 starts at σ ≈ 0.15, about the
+    /// spread of the target entropy −0.5 per dimension.
+    #[serde(default)]
+    pub actor_init_log_std: Option<f64>,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+fn fused_default() -> bool {
+    true
 }
 
 impl SacConfig {
@@ -123,6 +186,24 @@ impl SacConfig {
                 return Err(format!("sac.{name} {v}: must be finite (and within ±1e6)"));
             }
         }
+        if !(self.actor_output_scale.is_finite()
+            && self.actor_output_scale > 0.0
+            && self.actor_output_scale <= 1e3)
+        {
+            return Err(format!(
+                "sac.actor_output_scale {}: must be above 0 and at most 1000",
+                self.actor_output_scale
+            ));
+        }
+        if let Some(v) = self.actor_init_log_std {
+            if !(super::dist::LOG_STD_MIN..=super::dist::LOG_STD_MAX).contains(&v) {
+                return Err(format!(
+                    "sac.actor_init_log_std {v}: must be within the log-std bounds [{}, {}]",
+                    super::dist::LOG_STD_MIN,
+                    super::dist::LOG_STD_MAX
+                ));
+            }
+        }
         if self.reward_scale <= 0.0 {
             return Err(format!("sac.reward_scale {}: must be above 0", self.reward_scale));
         }
@@ -146,6 +227,9 @@ impl SacConfig {
             init_log_alpha: -1.0,
             reward_scale: 1.0,
             batch: 8,
+            fused: true,
+            actor_output_scale: 1.0,
+            actor_init_log_std: None,
         }
     }
 }
@@ -184,13 +268,16 @@ pub struct Losses {
 pub struct Sac {
     pub config: SacConfig,
     pub act_dim: usize,
-    pub actor: Actor,
-    pub critic: Critic,
-    pub target: Critic,
-    pub temperature: Temperature,
+    /// The burn networks: the parameters themselves on the plain path; on the fused path the
+    /// structure and parameter ids, the values being `fused`'s (see `actor()` etc.).
+    actor: Actor,
+    critic: Critic,
+    target: Critic,
+    temperature: Temperature,
     opt_actor: ModuleOptimizer,
     opt_critic: ModuleOptimizer,
     opt_alpha: ModuleOptimizer,
+    fused: Option<Box<FusedSac>>,
     /// The autodiff device the networks train on.
     pub device: Device,
     pub updates: u64,
@@ -199,8 +286,16 @@ pub struct Sac {
 impl Sac {
     /// Networks on `device` (made an autodiff device here).
     pub fn new(config: SacConfig, obs_dim: usize, priv_dim: usize, act_dim: usize, device: &Device) -> Self {
-        let device = device.clone().autodiff();
-        let actor = Actor::new(obs_dim, &config.actor_hidden, act_dim, &device);
+        let raw = device;
+        let device = raw.clone().autodiff();
+        let actor = Actor::new(
+            obs_dim,
+            &config.actor_hidden,
+            act_dim,
+            config.actor_output_scale,
+            config.actor_init_log_std,
+            &device,
+        );
         let critic = Critic::new(priv_dim + act_dim, &config.critic_hidden, &device);
         // A separate module copied by value (a clone would share the lazily initialized
         // parameters, and `no_grad` on it would freeze the online critic too).
@@ -208,7 +303,17 @@ impl Sac {
         let target = polyak_update(fresh, &critic, 1.0).no_grad();
         let log_alpha = Tensor::from_data(TensorData::new(vec![config.init_log_alpha as f32], [1]), &device)
             .require_grad();
+        let fused = (config.fused && *raw == Device::flex()).then(|| {
+            Box::new(FusedSac::new(
+                (obs_dim, priv_dim, act_dim),
+                actor.net.to_host(),
+                critic.to_host(),
+                target.to_host(),
+                config.init_log_alpha as f32,
+            ))
+        });
         Self {
+            fused,
             act_dim,
             actor,
             critic,
@@ -224,23 +329,124 @@ impl Sac {
         }
     }
 
-    /// The optimizers' states (actor, critic, temperature), for checkpoints.
+    /// Whether updates take the fused host path.
+    pub fn is_fused(&self) -> bool {
+        self.fused.is_some()
+    }
+
+    /// The actor with its current parameters.
+    pub fn actor(&self) -> Actor {
+        match &self.fused {
+            Some(f) => self.actor.clone().with_host(&f.actor),
+            None => self.actor.clone(),
+        }
+    }
+
+    /// The twin critics with their current parameters.
+    pub fn critic(&self) -> Critic {
+        match &self.fused {
+            Some(f) => self.critic.clone().with_host(&f.critic),
+            None => self.critic.clone(),
+        }
+    }
+
+    /// The target critics with their current parameters.
+    pub fn target(&self) -> Critic {
+        match &self.fused {
+            Some(f) => self.target.clone().with_host(&f.target).no_grad(),
+            None => self.target.clone(),
+        }
+    }
+
+    /// log α as a module.
+    pub fn temperature(&self) -> Temperature {
+        match &self.fused {
+            Some(f) => Temperature {
+                log_alpha: self.temperature.log_alpha.clone().map(|t| {
+                    Tensor::from_data(TensorData::new(vec![f.log_alpha], [1]), &t.device()).require_grad()
+                }),
+            },
+            None => self.temperature.clone(),
+        }
+    }
+
+    /// Replace the networks (a loaded checkpoint); the fused path copies them in.
+    pub fn set_networks(&mut self, actor: Actor, critic: Critic, target: Critic, temperature: Temperature) {
+        if let Some(f) = &mut self.fused {
+            f.actor = actor.net.to_host();
+            f.critic = critic.to_host();
+            f.target = target.to_host();
+            f.log_alpha =
+                temperature.log_alpha.val().into_data().convert::<f32>().try_to_vec::<f32>().unwrap()[0];
+        }
+        (self.actor, self.critic, self.target, self.temperature) =
+            (actor, critic, target.no_grad(), temperature);
+    }
+
+    /// The optimizers' states (actor, critic, temperature), for checkpoints: burn's records on
+    /// either path.
     pub fn optimizer_records(
         &self,
     ) -> (burn::optim::OptimizerRecord, burn::optim::OptimizerRecord, burn::optim::OptimizerRecord) {
-        (self.opt_actor.to_record(), self.opt_critic.to_record(), self.opt_alpha.to_record())
+        match &self.fused {
+            Some(f) => {
+                let [i0, i1] = self.critic.param_ids();
+                let mut critic = adam_entries(&i0, &f.critic[0], &f.adam_critic[0]);
+                critic.extend(adam_entries(&i1, &f.critic[1], &f.adam_critic[1]));
+                let (t, m, v) = f.adam_alpha;
+                let (m, v) = ([m], [v]);
+                let alpha: Vec<AdamEntry> = (t > 0)
+                    .then(|| AdamEntry { id: self.temperature.log_alpha.id, shape: vec![1], t, m: &m, v: &v })
+                    .into_iter()
+                    .collect();
+                (
+                    adam_record(&adam_entries(&self.actor.net.param_ids(), &f.actor, &f.adam_actor)),
+                    adam_record(&critic),
+                    adam_record(&alpha),
+                )
+            }
+            None => (self.opt_actor.to_record(), self.opt_critic.to_record(), self.opt_alpha.to_record()),
+        }
     }
 
+    /// Load optimizer states (as `optimizer_records` gives them); the error names the network.
     pub fn load_optimizer_records(
         &mut self,
         actor: burn::optim::OptimizerRecord,
         critic: burn::optim::OptimizerRecord,
         alpha: burn::optim::OptimizerRecord,
-    ) {
+    ) -> Result<(), String> {
+        if let Some(f) = &mut self.fused {
+            f.adam_actor = adam_from_record(actor, &self.actor.net.param_ids(), &f.actor)
+                .map_err(|e| format!("actor {e}"))?;
+            // One record holds both critics' tensors.
+            let [i0, i1] = self.critic.param_ids();
+            let ids: Vec<_> = i0.iter().chain(&i1).copied().collect();
+            let lens: Vec<usize> = f.critic.iter().flat_map(|c| c.tensors().map(|t| t.len())).collect();
+            let (t, mut moments) = adam_read(critic, &ids, &lens).map_err(|e| format!("critic {e}"))?;
+            let rest = moments.split_off(i0.len());
+            for ((state, net), part) in f.adam_critic.iter_mut().zip(&f.critic).zip([moments, rest]) {
+                *state = net.adam_state();
+                state.t = t;
+                for (i, mv) in part.into_iter().enumerate() {
+                    if let Some((m, v)) = mv {
+                        (state.m[i], state.v[i]) = (m, v);
+                    }
+                }
+            }
+            let (t, mv) = adam_read(alpha, &[self.temperature.log_alpha.id], &[1])
+                .map_err(|e| format!("temperature {e}"))?;
+            f.adam_alpha = match &mv[0] {
+                Some((m, v)) => (t, m[0], v[0]),
+                None => (0, 0.0, 0.0),
+            };
+            return Ok(());
+        }
         let take = |o: &mut ModuleOptimizer| std::mem::replace(o, AdamWConfig::new().init());
         self.opt_actor = take(&mut self.opt_actor).load_record(actor);
         self.opt_critic = take(&mut self.opt_critic).load_record(critic);
         self.opt_alpha = take(&mut self.opt_alpha).load_record(alpha);
+        Ok(())
     }
 
     /// A fresh temperature: log α = `log_alpha` with a new optimizer (finetuning does not load
@@ -249,10 +455,16 @@ impl Sac {
         let t = Tensor::from_data(TensorData::new(vec![log_alpha as f32], [1]), &self.device).require_grad();
         self.temperature = Temperature { log_alpha: Param::from_tensor(t) };
         self.opt_alpha = AdamWConfig::new().with_weight_decay(0.0).init();
+        if let Some(f) = &mut self.fused {
+            f.reset_temperature(log_alpha as f32);
+        }
     }
 
     pub fn alpha(&self) -> f32 {
-        self.temperature.log_alpha.val().exp().into_scalar::<f32>()
+        match &self.fused {
+            Some(f) => f.log_alpha.exp(),
+            None => self.temperature.log_alpha.val().exp().into_scalar::<f32>(),
+        }
     }
 
     fn noise(&self, rows: usize) -> Tensor<2> {
@@ -261,6 +473,12 @@ impl Sac {
 
     /// Actions for observations [B, obs]: sampled, or the deterministic tanh(mean). Detached.
     pub fn act(&self, obs: Tensor<2>, stochastic: bool) -> Tensor<2> {
+        if let Some(f) = &self.fused {
+            let rows = obs.dims()[0];
+            let eps = stochastic.then(|| host(self.noise(rows)));
+            let a = f.act(&host(obs), eps.as_deref());
+            return Tensor::from_data(TensorData::new(a, [rows, self.act_dim]), &self.device);
+        }
         let (mean, log_std) = self.actor.forward(obs.detach());
         if stochastic {
             let rows = mean.dims()[0];
@@ -273,6 +491,25 @@ impl Sac {
     /// One gradient step of the critics, the actor and α, then the Polyak target update.
     pub fn update(&mut self, b: Batch) -> Losses {
         let rows = b.obs.dims()[0];
+        if self.fused.is_some() {
+            // The plain path's draws, in its order: target actions first, then the actor's.
+            let eps_next = host(self.noise(rows));
+            let eps = host(self.noise(rows));
+            let hb = HostBatch {
+                rows,
+                obs: host(b.obs),
+                privileged: host(b.privileged),
+                action: host(b.action),
+                reward: host(b.reward),
+                next_obs: host(b.next_obs),
+                next_privileged: host(b.next_privileged),
+                terminated: host(b.terminated),
+            };
+            let f = self.fused.as_mut().expect("checked");
+            let losses = f.update(&self.config, &hb, &eps_next, &eps);
+            self.updates += 1;
+            return losses;
+        }
         let c = &self.config;
         let alpha = self.temperature.log_alpha.val().exp().detach().reshape([1, 1]);
         // Critics.
@@ -324,6 +561,11 @@ impl Sac {
     }
 }
 
+/// A tensor's values on the host, row-major.
+fn host<const D: usize>(t: Tensor<D>) -> Vec<f32> {
+    t.into_data().convert::<f32>().try_to_vec::<f32>().expect("f32 values")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -368,6 +610,30 @@ mod tests {
     }
 
     #[test]
+    fn the_actor_can_start_at_the_default_pose_with_a_chosen_spread() {
+        let dev = Device::flex();
+        let config =
+            SacConfig { actor_output_scale: 0.01, actor_init_log_std: Some(-1.9), ..SacConfig::tiny() };
+        let small = Sac::new(config.clone(), 5, 4, 3, &dev);
+        let plain = Sac::new(SacConfig::tiny(), 5, 4, 3, &dev);
+        let obs = Tensor::<2>::random([64, 5], Distribution::Uniform(-3.0, 3.0), &small.device);
+        let spread = |s: &Sac| {
+            let (m, ls) = s.actor().forward(obs.clone());
+            let v = |t: Tensor<2>| t.into_data().try_to_vec::<f32>().unwrap();
+            (v(m).iter().map(|x| x.abs()).fold(0.0f32, f32::max), v(ls))
+        };
+        let (mu_small, ls_small) = spread(&small);
+        let (mu_plain, _) = spread(&plain);
+        // Output weights ×0.01: |μ| is a hundredth of burn's init (which is not near 0 here).
+        assert!(mu_small < 0.02 && mu_plain > 0.05, "{mu_small} vs {mu_plain}");
+        assert!(ls_small.iter().all(|x| (x + 1.9).abs() < 0.02), "{ls_small:?}");
+        let bad = SacConfig { actor_init_log_std: Some(3.0), ..config.clone() };
+        assert!(bad.validate().unwrap_err().contains("sac.actor_init_log_std"));
+        let bad = SacConfig { actor_output_scale: 0.0, ..config };
+        assert!(bad.validate().unwrap_err().contains("sac.actor_output_scale"));
+    }
+
+    #[test]
     fn polyak_target_follows_the_critic_slowly() {
         let _rng = crate::rl::TEST_RNG.lock().unwrap_or_else(|e| e.into_inner());
         let dev = Device::flex();
@@ -386,11 +652,11 @@ mod tests {
         };
         let x = r(5, 3);
         let a = r(5, 1);
-        let before = sac.target.forward(x.clone(), a.clone()).0;
+        let before = sac.target().forward(x.clone(), a.clone()).0;
         let losses = sac.update(b);
         assert!(losses.critic.is_finite() && losses.actor.is_finite());
-        let after = sac.target.forward(x.clone(), a.clone()).0;
-        let online = sac.critic.forward(x, a).0;
+        let after = sac.target().forward(x.clone(), a.clone()).0;
+        let online = sac.critic().forward(x, a).0;
         // Linear layers average linearly only in their parameters; check the targets moved,
         // and stay between the old targets and the online critic on average.
         let d_after: f32 = (after.clone() - before.clone()).abs().mean().into_scalar();

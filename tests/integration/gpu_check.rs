@@ -25,6 +25,8 @@ fn the_gpu_check_script_runs_in_its_quick_form_on_the_software_adapter() {
         "bench_env",
         "bench_env_g1",
         "bench_sac_256",
+        "bench_sac_flex_fused_256",
+        "bench_sac_flex_plain_256",
         "bench_wm",
         "bench_rollout",
         "pretrain",
@@ -47,6 +49,9 @@ fn the_gpu_check_script_runs_in_its_quick_form_on_the_software_adapter() {
         assert_eq!(got[s]["status"], "ok", "{s}");
         assert!(got[s]["result"].is_object() || got[s]["result"].is_array(), "{s}");
     }
+    // The SAC steps say which operations they ran.
+    assert_eq!(got["bench_sac_flex_fused_256"]["result"]["ops"], "fused");
+    assert_eq!(got["bench_sac_flex_plain_256"]["result"]["ops"], "plain");
     // The pretraining step reports its last metrics row.
     assert!(got["pretrain"]["result"]["env_steps"].as_u64().unwrap() > 0, "{}", got["pretrain"]);
     std::fs::remove_dir_all(&out).unwrap();

@@ -19,6 +19,7 @@ mod quat_kernel;
 mod rl_learning;
 mod robot_dynamics;
 mod robot_load;
+mod sac_fused;
 mod sim_physics;
 mod sim_reference;
 mod support;

@@ -46,4 +46,6 @@ fn sac_solves_the_pendulum_swing_up() {
     let report = learn_pendulum(ctx, &device, &PendulumRun::default()).unwrap();
     println!("{}", serde_json::to_string(&report).unwrap());
     assert!(report.eval_return >= -250.0, "mean evaluation return {} < −250", report.eval_return);
+    // The CPU backend learns through the fused host operations by default (rl::fused).
+    assert_eq!(report.fused, device == burn::tensor::Device::flex(), "fused path on flex only");
 }
