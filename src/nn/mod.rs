@@ -9,6 +9,11 @@ use burn::tensor::{Device, Tensor, TensorData};
 
 use host::HostMlp;
 
+/// `t` with `req` gradients where that means anything (autodiff devices only).
+fn with_grad<const D: usize>(t: Tensor<D>, req: bool) -> Tensor<D> {
+    if req && t.device().is_autodiff() { t.set_require_grad(true) } else { t }
+}
+
 /// An MLP with swish (SiLU) hidden activations and a linear output.
 #[derive(Module, Debug)]
 pub struct Mlp {
@@ -72,7 +77,7 @@ impl Mlp {
         let set2 = |p: Param<Tensor<2>>, v: &[f32]| {
             p.map(|t| {
                 let (dims, req) = (t.dims(), t.is_require_grad());
-                Tensor::<2>::from_data(TensorData::new(v.to_vec(), dims), &t.device()).set_require_grad(req)
+                with_grad(Tensor::<2>::from_data(TensorData::new(v.to_vec(), dims), &t.device()), req)
             })
         };
         let set1 = |p: Param<Tensor<1>>, v: &[f32]| {

@@ -422,6 +422,11 @@ pub fn adam_from_record(
 ) -> Result<AdamState, String> {
     let lens: Vec<usize> = net.tensors().map(|t| t.len()).collect();
     let (t, moments) = adam_read(record, ids, &lens)?;
+    Ok(adam_state_from(net, t, moments))
+}
+
+/// `net`'s Adam state at step `t` from `adam_read`'s moments (fresh where `None`).
+pub fn adam_state_from(net: &HostMlp, t: u64, moments: Vec<Option<(Vec<f32>, Vec<f32>)>>) -> AdamState {
     let mut st = net.adam_state();
     st.t = t;
     for (i, mv) in moments.into_iter().enumerate() {
@@ -429,7 +434,7 @@ pub fn adam_from_record(
             (st.m[i], st.v[i]) = (m, v);
         }
     }
-    Ok(st)
+    st
 }
 
 #[cfg(test)]

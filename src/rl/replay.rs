@@ -71,7 +71,7 @@ impl Batch {
     }
 
     /// Each field through `f` (given the field's name, for messages).
-    fn map(self, mut f: impl FnMut(&str, Tensor<2>) -> Tensor<2>) -> Self {
+    pub fn map(self, mut f: impl FnMut(&str, Tensor<2>) -> Tensor<2>) -> Self {
         Self {
             obs: f("obs", self.obs),
             privileged: f("privileged", self.privileged),

@@ -10,7 +10,9 @@ use burn::tensor::{Device, Distribution, Tensor, TensorData};
 pub use crate::nn::Mlp;
 
 use super::dist::{mean_action, sample_tanh_gaussian};
-use super::fused::{AdamEntry, FusedSac, HostBatch, adam_entries, adam_from_record, adam_read, adam_record};
+use super::fused::{
+    AdamEntry, FusedSac, HostBatch, adam_entries, adam_from_record, adam_read, adam_record, adam_state_from,
+};
 use super::polyak::polyak_update;
 use super::replay::Batch;
 use crate::nn::host::HostMlp;
@@ -278,16 +280,22 @@ pub struct Sac {
     opt_critic: ModuleOptimizer,
     opt_alpha: ModuleOptimizer,
     fused: Option<Box<FusedSac>>,
-    /// The autodiff device the networks train on.
+    /// The device the networks train on: burn's autodiff device on the plain path, the plain
+    /// CPU device on the fused one (which builds no graph).
     pub device: Device,
     pub updates: u64,
 }
 
 impl Sac {
-    /// Networks on `device` (made an autodiff device here).
+    /// Networks on `device` (made an autodiff device here unless the fused path trains).
     pub fn new(config: SacConfig, obs_dim: usize, priv_dim: usize, act_dim: usize, device: &Device) -> Self {
         let raw = device;
-        let device = raw.clone().autodiff();
+        // The fused path builds no autodiff graph, so its tensors (batches, noise, normalizers,
+        // the replay) stay on the plain device: burn's autodiff keeps a node for every op on an
+        // autodiff tensor until a backward pass frees it, and without backward passes that grew
+        // by about a megabyte per training step (a one-hour run ran out of memory).
+        let fused_here = config.fused && *raw == Device::flex();
+        let device = if fused_here { raw.clone() } else { raw.clone().autodiff() };
         let actor = Actor::new(
             obs_dim,
             &config.actor_hidden,
@@ -301,9 +309,9 @@ impl Sac {
         // parameters, and `no_grad` on it would freeze the online critic too).
         let fresh = Critic::new(priv_dim + act_dim, &config.critic_hidden, &device);
         let target = polyak_update(fresh, &critic, 1.0).no_grad();
-        let log_alpha = Tensor::from_data(TensorData::new(vec![config.init_log_alpha as f32], [1]), &device)
-            .require_grad();
-        let fused = (config.fused && *raw == Device::flex()).then(|| {
+        let log_alpha =
+            trainable(Tensor::from_data(TensorData::new(vec![config.init_log_alpha as f32], [1]), &device));
+        let fused = fused_here.then(|| {
             Box::new(FusedSac::new(
                 (obs_dim, priv_dim, act_dim),
                 actor.net.to_host(),
@@ -363,14 +371,15 @@ impl Sac {
         match &self.fused {
             Some(f) => Temperature {
                 log_alpha: self.temperature.log_alpha.clone().map(|t| {
-                    Tensor::from_data(TensorData::new(vec![f.log_alpha], [1]), &t.device()).require_grad()
+                    trainable(Tensor::from_data(TensorData::new(vec![f.log_alpha], [1]), &t.device()))
                 }),
             },
             None => self.temperature.clone(),
         }
     }
 
-    /// Replace the networks (a loaded checkpoint); the fused path copies them in.
+    /// Replace the networks (a loaded checkpoint, or another learner's); the fused path copies
+    /// them in.
     pub fn set_networks(&mut self, actor: Actor, critic: Critic, target: Critic, temperature: Temperature) {
         if let Some(f) = &mut self.fused {
             f.actor = actor.net.to_host();
@@ -379,8 +388,10 @@ impl Sac {
             f.log_alpha =
                 temperature.log_alpha.val().into_data().convert::<f32>().try_to_vec::<f32>().unwrap()[0];
         }
+        // On this learner's device (the other path's networks live on the other kind).
+        let d = &self.device;
         (self.actor, self.critic, self.target, self.temperature) =
-            (actor, critic, target.no_grad(), temperature);
+            (onto(actor, d, true), onto(critic, d, true), onto(target, d, false), onto(temperature, d, true));
     }
 
     /// The optimizers' states (actor, critic, temperature), for checkpoints: burn's records on
@@ -426,13 +437,7 @@ impl Sac {
             let (t, mut moments) = adam_read(critic, &ids, &lens).map_err(|e| format!("critic {e}"))?;
             let rest = moments.split_off(i0.len());
             for ((state, net), part) in f.adam_critic.iter_mut().zip(&f.critic).zip([moments, rest]) {
-                *state = net.adam_state();
-                state.t = t;
-                for (i, mv) in part.into_iter().enumerate() {
-                    if let Some((m, v)) = mv {
-                        (state.m[i], state.v[i]) = (m, v);
-                    }
-                }
+                *state = adam_state_from(net, t, part);
             }
             let (t, mv) = adam_read(alpha, &[self.temperature.log_alpha.id], &[1])
                 .map_err(|e| format!("temperature {e}"))?;
@@ -452,7 +457,7 @@ impl Sac {
     /// A fresh temperature: log α = `log_alpha` with a new optimizer (finetuning does not load
     /// pretraining's α, TASKS_REFERENCE.md §5).
     pub fn reset_temperature(&mut self, log_alpha: f64) {
-        let t = Tensor::from_data(TensorData::new(vec![log_alpha as f32], [1]), &self.device).require_grad();
+        let t = trainable(Tensor::from_data(TensorData::new(vec![log_alpha as f32], [1]), &self.device));
         self.temperature = Temperature { log_alpha: Param::from_tensor(t) };
         self.opt_alpha = AdamWConfig::new().with_weight_decay(0.0).init();
         if let Some(f) = &mut self.fused {
@@ -559,6 +564,27 @@ impl Sac {
             entropy: entropy.into_scalar::<f32>(),
         }
     }
+}
+
+/// `m`'s parameters (same ids) as new tensors on `d`, tracked for gradients when `grad` and `d`
+/// is an autodiff device (`fork` keeps a plain tensor untracked on the autodiff device).
+fn onto<M: Module>(m: M, d: &Device, grad: bool) -> M {
+    struct Onto<'a>(&'a Device, bool);
+    impl burn::module::ModuleMapper for Onto<'_> {
+        fn map_float<const D: usize>(&mut self, p: Param<Tensor<D>>) -> Param<Tensor<D>> {
+            let (d, grad) = (self.0, self.1);
+            p.map(|t| {
+                let t = Tensor::from_data(t.into_data(), d);
+                if grad { trainable(t) } else { t }
+            })
+        }
+    }
+    m.map(&mut Onto(d, grad))
+}
+
+/// `t` marked for gradients where its device is an autodiff one (the fused path's is not).
+fn trainable<const D: usize>(t: Tensor<D>) -> Tensor<D> {
+    if t.device().is_autodiff() { t.require_grad() } else { t }
 }
 
 /// A tensor's values on the host, row-major.

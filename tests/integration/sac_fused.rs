@@ -43,6 +43,12 @@ fn batch(rows: usize, dev: &Device) -> Batch {
     }
 }
 
+/// The same values on `dev` (the plain path trains on burn's autodiff device, the fused one on
+/// the plain CPU device).
+fn on(b: &Batch, dev: &Device) -> Batch {
+    b.clone().map(|_, t| Tensor::from_data(t.into_data(), dev))
+}
+
 fn host_of(sac: &Sac) -> (HostMlp, [HostMlp; 2], [HostMlp; 2]) {
     let c = |x: lift::rl::sac::Critic| x.nets().map(|m| m.to_host());
     (sac.actor().net().to_host(), c(sac.critic()), c(sac.target()))
@@ -82,8 +88,8 @@ fn fused_and_plain_updates_agree_and_share_checkpoints() {
         let b = batch(256, &ad);
         ad.seed(90 + step);
         let lf = fused.update(b.clone());
-        ad.seed(90 + step);
-        let lp = plain.update(b);
+        plain.device.seed(90 + step);
+        let lp = plain.update(on(&b, &plain.device));
         for (name, x, y) in [
             ("critic", lf.critic, lp.critic),
             ("actor", lf.actor, lp.actor),
@@ -116,8 +122,9 @@ fn fused_and_plain_updates_agree_and_share_checkpoints() {
     let mut control = Sac::new(config(false), DIMS.0, DIMS.1, DIMS.2, &dev);
     control.set_networks(fused.actor(), fused.critic(), fused.target(), fused.temperature());
     for s in [&mut fused, &mut plain2, &mut fused2, &mut plain, &mut control] {
-        ad.seed(8);
-        s.update(b.clone());
+        s.device.seed(8);
+        let here = on(&b, &s.device);
+        s.update(here);
     }
     assert_same(&fused, &plain2, 2e-3, "fused state continued by the plain path");
     assert_same(&plain, &fused2, 2e-3, "plain state continued by the fused path");
@@ -135,12 +142,13 @@ fn fused_actions_are_the_plain_actors_actions() {
     plain.set_networks(fused.actor(), fused.critic(), fused.target(), fused.temperature());
     let ad = fused.device.clone();
     let obs = Tensor::<2>::random([33, DIMS.0], Distribution::Uniform(-3.0, 3.0), &ad);
+    let obs_plain = Tensor::<2>::from_data(obs.clone().into_data(), &plain.device);
     let v = |t: Tensor<2>| t.into_data().try_to_vec::<f32>().unwrap();
     for stochastic in [false, true] {
         ad.seed(5);
         let a = v(fused.act(obs.clone(), stochastic));
-        ad.seed(5);
-        let b = v(plain.act(obs.clone(), stochastic));
+        plain.device.seed(5);
+        let b = v(plain.act(obs_plain.clone(), stochastic));
         assert_eq!(a.len(), 33 * DIMS.2);
         for (x, y) in a.iter().zip(&b) {
             assert!((x - y).abs() < 1e-5 && x.abs() <= 1.0, "stochastic {stochastic}: {x} vs {y}");
