@@ -496,10 +496,18 @@ impl Sac {
     /// One gradient step of the critics, the actor and α, then the Polyak target update.
     pub fn update(&mut self, b: Batch) -> Losses {
         let rows = b.obs.dims()[0];
+        // Target actions' noise first, then the actor's (both paths draw in this order).
+        let eps_next = self.noise(rows);
+        let eps = self.noise(rows);
+        self.update_with_noise(b, eps_next, eps)
+    }
+
+    /// `update` with its standard-normal noises given: `eps_next` for the target actions and
+    /// `eps` for the actor's actions, `[rows, A]` each.
+    pub fn update_with_noise(&mut self, b: Batch, eps_next: Tensor<2>, eps: Tensor<2>) -> Losses {
+        let rows = b.obs.dims()[0];
         if self.fused.is_some() {
-            // The plain path's draws, in its order: target actions first, then the actor's.
-            let eps_next = host(self.noise(rows));
-            let eps = host(self.noise(rows));
+            let (eps_next, eps) = (host(eps_next), host(eps));
             let hb = HostBatch {
                 rows,
                 obs: host(b.obs),
@@ -519,7 +527,7 @@ impl Sac {
         let alpha = self.temperature.log_alpha.val().exp().detach().reshape([1, 1]);
         // Critics.
         let (m2, s2) = self.actor.forward(b.next_obs);
-        let (a2, logp2) = sample_tanh_gaussian(m2, s2, self.noise(rows));
+        let (a2, logp2) = sample_tanh_gaussian(m2, s2, eps_next);
         let (t1, t2) = self.target.forward(b.next_privileged, a2.detach());
         let y = bellman_target(
             b.reward,
@@ -540,7 +548,7 @@ impl Sac {
         self.critic = self.opt_critic.step(c.lr_critic, self.critic.clone(), g);
         // Actor.
         let (m, s) = self.actor.forward(b.obs);
-        let (a, logp) = sample_tanh_gaussian(m, s, self.noise(rows));
+        let (a, logp) = sample_tanh_gaussian(m, s, eps);
         let (q1, q2) = self.critic.forward(b.privileged, a);
         let actor_loss = (alpha * logp.clone() - q1.min_pair(q2)).mean();
         let mut grads = actor_loss.backward();

@@ -49,6 +49,23 @@ fn on(b: &Batch, dev: &Device) -> Batch {
     b.clone().map(|_, t| Tensor::from_data(t.into_data(), dev))
 }
 
+/// Standard-normal noise `[rows, A]` from its own generator (xorshift and Box–Muller), not
+/// burn's process-wide one that other tests draw from concurrently.
+fn noise(rows: usize, seed: u64, dev: &Device) -> Tensor<2> {
+    let mut x = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+    let mut u = || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        ((x >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    };
+    let a = DIMS.2;
+    let v: Vec<f32> = (0..rows * a)
+        .map(|_| ((-2.0 * u().ln()).sqrt() * (std::f64::consts::TAU * u()).cos()) as f32)
+        .collect();
+    Tensor::from_data(burn::tensor::TensorData::new(v, [rows, a]), dev)
+}
+
 fn host_of(sac: &Sac) -> (HostMlp, [HostMlp; 2], [HostMlp; 2]) {
     let c = |x: lift::rl::sac::Critic| x.nets().map(|m| m.to_host());
     (sac.actor().net().to_host(), c(sac.critic()), c(sac.target()))
@@ -84,12 +101,11 @@ fn fused_and_plain_updates_agree_and_share_checkpoints() {
     let mut moved = 0.0f32;
     let (start, _, _) = host_of(&fused);
     for step in 0..6u64 {
-        ad.seed(40 + step);
         let b = batch(256, &ad);
-        ad.seed(90 + step);
-        let lf = fused.update(b.clone());
-        plain.device.seed(90 + step);
-        let lp = plain.update(on(&b, &plain.device));
+        let (n1, n2) = (2 * step, 2 * step + 1);
+        let lf = fused.update_with_noise(b.clone(), noise(256, n1, &ad), noise(256, n2, &ad));
+        let pd = plain.device.clone();
+        let lp = plain.update_with_noise(on(&b, &pd), noise(256, n1, &pd), noise(256, n2, &pd));
         for (name, x, y) in [
             ("critic", lf.critic, lp.critic),
             ("actor", lf.actor, lp.actor),
@@ -117,14 +133,12 @@ fn fused_and_plain_updates_agree_and_share_checkpoints() {
     fused2.set_networks(plain.actor(), plain.critic(), plain.target(), plain.temperature());
     let (r0, r1, r2) = plain.optimizer_records();
     fused2.load_optimizer_records(r0, r1, r2).unwrap();
-    ad.seed(7);
     let b = batch(256, &ad);
     let mut control = Sac::new(config(false), DIMS.0, DIMS.1, DIMS.2, &dev);
     control.set_networks(fused.actor(), fused.critic(), fused.target(), fused.temperature());
     for s in [&mut fused, &mut plain2, &mut fused2, &mut plain, &mut control] {
-        s.device.seed(8);
-        let here = on(&b, &s.device);
-        s.update(here);
+        let d = s.device.clone();
+        s.update_with_noise(on(&b, &d), noise(256, 100, &d), noise(256, 101, &d));
     }
     assert_same(&fused, &plain2, 2e-3, "fused state continued by the plain path");
     assert_same(&plain, &fused2, 2e-3, "plain state continued by the fused path");
@@ -135,7 +149,7 @@ fn fused_and_plain_updates_agree_and_share_checkpoints() {
 }
 
 #[test]
-fn fused_actions_are_the_plain_actors_actions() {
+fn fused_deterministic_actions_are_the_plain_actors_actions() {
     let dev = Device::flex();
     let fused = Sac::new(config(true), DIMS.0, DIMS.1, DIMS.2, &dev);
     let mut plain = Sac::new(config(false), DIMS.0, DIMS.1, DIMS.2, &dev);
@@ -144,14 +158,12 @@ fn fused_actions_are_the_plain_actors_actions() {
     let obs = Tensor::<2>::random([33, DIMS.0], Distribution::Uniform(-3.0, 3.0), &ad);
     let obs_plain = Tensor::<2>::from_data(obs.clone().into_data(), &plain.device);
     let v = |t: Tensor<2>| t.into_data().try_to_vec::<f32>().unwrap();
-    for stochastic in [false, true] {
-        ad.seed(5);
-        let a = v(fused.act(obs.clone(), stochastic));
-        plain.device.seed(5);
-        let b = v(plain.act(obs_plain.clone(), stochastic));
-        assert_eq!(a.len(), 33 * DIMS.2);
-        for (x, y) in a.iter().zip(&b) {
-            assert!((x - y).abs() < 1e-5 && x.abs() <= 1.0, "stochastic {stochastic}: {x} vs {y}");
-        }
+    // Deterministic actions (the sampled ones share `rl::fused`'s sampler with the update,
+    // compared draw for draw above).
+    let a = v(fused.act(obs, false));
+    let b = v(plain.act(obs_plain, false));
+    assert_eq!(a.len(), 33 * DIMS.2);
+    for (x, y) in a.iter().zip(&b) {
+        assert!((x - y).abs() < 1e-5 && x.abs() <= 1.0, "{x} vs {y}");
     }
 }
