@@ -52,7 +52,8 @@ pub fn preset(name: &str) -> Option<(usize, TrainConfig)> {
         }
         // Not from the paper: the T1LowDim row scaled to a 2-core CPU (issue 13's one-hour
         // learning curve, docs/PERF.md): 256 envs, 256-256 networks, batch 512, UTD 2, learning
-        // rates 3e-4 (the common SAC default, for the smaller networks), a 4,096-row warm-up.
+        // rates 3e-4 (the common SAC default, for the smaller networks), a 4,096-row warm-up,
+        // and the actor starting at μ ≈ 0 with σ ≈ 0.15, where the clipped reward is positive.
         "cpu-small" => {
             let (_, mut t) = paper(256, 512, 2, 0.987, 0.024, [3e-4, 3e-4, 9.97e-3], 0.50, -3.35, 1.0);
             t.sac.actor_hidden = vec![256, 256];
