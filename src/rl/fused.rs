@@ -337,7 +337,6 @@ pub fn adam_entries<'a>(ids: &[ParamId], net: &HostMlp, st: &'a AdamState) -> Ve
 /// so that checkpoints are the same files whichever path trained.
 pub fn adam_record(entries: &[AdamEntry]) -> OptimizerRecord {
     let mut tensors = Vec::new();
-    let mut w = burn_pack::Writer::new(Vec::new());
     let mut scalars = Vec::new();
     for e in entries {
         let id = e.id.val();
@@ -353,9 +352,7 @@ pub fn adam_record(entries: &[AdamEntry]) -> OptimizerRecord {
         scalars.push((format!("{id}.momentum.time"), burn_pack::Scalar::from(e.t as usize)));
         scalars.push((format!("{id}.__rank"), burn_pack::Scalar::from(e.shape.len())));
     }
-    if !tensors.is_empty() {
-        w = burn_pack::Writer::new(tensors);
-    }
+    let mut w = burn_pack::Writer::new(tensors);
     for (k, v) in scalars {
         w = w.with_scalar(&k, v);
     }
