@@ -10,7 +10,7 @@ use burn::tensor::{Device, Tensor, TensorData};
 use host::HostMlp;
 
 /// `t` with `req` gradients where that means anything (autodiff devices only).
-fn with_grad<const D: usize>(t: Tensor<D>, req: bool) -> Tensor<D> {
+pub(crate) fn with_grad<const D: usize>(t: Tensor<D>, req: bool) -> Tensor<D> {
     if req && t.device().is_autodiff() { t.set_require_grad(true) } else { t }
 }
 

@@ -16,6 +16,7 @@ use super::fused::{
 use super::polyak::polyak_update;
 use super::replay::Batch;
 use crate::nn::host::HostMlp;
+use crate::nn::with_grad;
 
 /// The policy: observation → (pre-squash mean, log-std) of each action dimension.
 #[derive(Module, Debug)]
@@ -309,8 +310,10 @@ impl Sac {
         // parameters, and `no_grad` on it would freeze the online critic too).
         let fresh = Critic::new(priv_dim + act_dim, &config.critic_hidden, &device);
         let target = polyak_update(fresh, &critic, 1.0).no_grad();
-        let log_alpha =
-            trainable(Tensor::from_data(TensorData::new(vec![config.init_log_alpha as f32], [1]), &device));
+        let log_alpha = with_grad(
+            Tensor::from_data(TensorData::new(vec![config.init_log_alpha as f32], [1]), &device),
+            true,
+        );
         let fused = fused_here.then(|| {
             Box::new(FusedSac::new(
                 (obs_dim, priv_dim, act_dim),
@@ -371,7 +374,7 @@ impl Sac {
         match &self.fused {
             Some(f) => Temperature {
                 log_alpha: self.temperature.log_alpha.clone().map(|t| {
-                    trainable(Tensor::from_data(TensorData::new(vec![f.log_alpha], [1]), &t.device()))
+                    with_grad(Tensor::from_data(TensorData::new(vec![f.log_alpha], [1]), &t.device()), true)
                 }),
             },
             None => self.temperature.clone(),
@@ -457,7 +460,8 @@ impl Sac {
     /// A fresh temperature: log α = `log_alpha` with a new optimizer (finetuning does not load
     /// pretraining's α, TASKS_REFERENCE.md §5).
     pub fn reset_temperature(&mut self, log_alpha: f64) {
-        let t = trainable(Tensor::from_data(TensorData::new(vec![log_alpha as f32], [1]), &self.device));
+        let t =
+            with_grad(Tensor::from_data(TensorData::new(vec![log_alpha as f32], [1]), &self.device), true);
         self.temperature = Temperature { log_alpha: Param::from_tensor(t) };
         self.opt_alpha = AdamWConfig::new().with_weight_decay(0.0).init();
         if let Some(f) = &mut self.fused {
@@ -583,16 +587,11 @@ fn onto<M: Module>(m: M, d: &Device, grad: bool) -> M {
             let (d, grad) = (self.0, self.1);
             p.map(|t| {
                 let t = Tensor::from_data(t.into_data(), d);
-                if grad { trainable(t) } else { t }
+                with_grad(t, grad)
             })
         }
     }
     m.map(&mut Onto(d, grad))
-}
-
-/// `t` marked for gradients where its device is an autodiff one (the fused path's is not).
-fn trainable<const D: usize>(t: Tensor<D>) -> Tensor<D> {
-    if t.device().is_autodiff() { t.require_grad() } else { t }
 }
 
 /// A tensor's values on the host, row-major.
