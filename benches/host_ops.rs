@@ -1,7 +1,7 @@
-//! Criterion bench of the CPU training path's fused host operations (`nn::host`, issue 13): the
-//! matrix products at the paper critic's shapes on one thread and on the rayon pool, the fused
-//! epilogues, one AdamW pass, and a whole critic forward / backward at batch 1,024. Reports
-//! elements (or multiply-adds) per second; docs/PERF.md reads GFLOP/s as 2 × MAC/s.
+//! Criterion bench of the CPU training path's fused host operations (`nn::host`): the matrix
+//! products at the paper critic's shapes on one thread and on the rayon pool, the fused epilogues,
+//! one AdamW pass, and a whole critic forward / backward at batch 1,024. Reports elements (or
+//! multiply-adds) per second; docs/PERF.md reads GFLOP/s as 2 × MAC/s.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use lift::nn::host::{AdamW, HostMlp, MlpCache, Threads, bias_swish, matmul, swish_backward};

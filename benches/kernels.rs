@@ -3,8 +3,8 @@
 //! simulator's control step (`lift bench sim`), in env-steps (10 physics steps each).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use lift::bench::sample_quats;
 use lift::gpu::GpuContext;
+use lift::qa::bench::sample_quats;
 use lift::sim::kernels::IntegrateQuat;
 
 fn bench(c: &mut Criterion) {

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# The long form of the kill test (issue 15, item 1): `lift pretrain` (transition log, a
-# checkpoint every 5 steps), `lift wm train` and `lift finetune` are each killed with SIGKILL
-# KILLS times (default 20) at moments drawn from SEED, resumed each time, and checked after
-# every kill (tests/integration/kill.rs says what). CI runs the same tests with 3 kills.
+# The long form of the kill test (docs/reliability.md, "Kill test"): `lift pretrain` (transition
+# log, a checkpoint every 5 steps), `lift wm train` and `lift finetune` are each killed with SIGKILL
+# KILLS times (default 20) at moments drawn from SEED, resumed each time, and checked after every
+# kill (tests/integration/kill.rs says what). CI runs the same tests with 3 kills.
 #   bash scripts/kill_test.sh [KILLS] [SEED]
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -2,10 +2,12 @@
 # The main job: a short pretraining of the default task (t1-lowdim-joystick) on whatever adapter
 # is present, its evaluation, its curves (lift plot), a rendered rollout of the policy
 # (lift render) and the exported policy (lift export), all in one run directory whose path is
-# printed last. On a CPU adapter the walking recipe (`--preset cpu-walk`: 256 envs, 256-256
-# networks, 4 updates per step) for 1.2 M env steps, about 7 minutes on 2 cores, by which its
-# deterministic episodes last several times the zero policy's 56 steps (docs/PERF.md); on a GPU
-# the paper's preset at 1,000 envs for 2 M env steps. Override with STEPS=… OUT=… TASK=….
+# printed last; then the same for the walking policy shipped in assets/policies/ (evaluated on
+# 256 envs under the task's random commands and at a fixed 1.0 m/s, rendered walking, exported).
+# On a CPU adapter the walking recipe (`--preset cpu-walk`: 256 envs, 256-256 networks, 4
+# updates per step, 3-step returns) for 2.56 M env steps, about 12 minutes on 2 cores, by which
+# its deterministic episodes last several times the zero policy's 56 steps (docs/PERF.md); on a
+# GPU the paper's preset at 1,000 envs for 2 M env steps. Override with STEPS=… OUT=… TASK=….
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ -z "${XDG_RUNTIME_DIR:-}" ]; then export XDG_RUNTIME_DIR="${TMPDIR:-/tmp}/lift-xdg-$(id -u)"; mkdir -p -m 700 "$XDG_RUNTIME_DIR"; fi
@@ -17,8 +19,8 @@ TASK="${TASK:-t1-lowdim-joystick}"
 OUT="${OUT:-runs/main-$(date +%Y%m%d-%H%M%S)}"
 mkdir -p "$(dirname "$OUT")"
 if $lift info --json | grep -q '"software": *true'; then
-  STEPS="${STEPS:-1228800}"
-  $lift pretrain --task "$TASK" --preset cpu-walk --steps "$STEPS" --eval-every 1200 --eval-envs 64 \
+  STEPS="${STEPS:-2560000}"
+  $lift pretrain --task "$TASK" --preset cpu-walk --steps "$STEPS" --eval-every 2000 --eval-envs 64 \
     --eval-speed 1.0 --out "$OUT"
 else
   STEPS="${STEPS:-2000000}"
@@ -28,4 +30,14 @@ $lift plot --run "$OUT" --out "$OUT/plots" > /dev/null
 $lift render --run "$OUT" --steps 150 --every 3 --contacts --out "$OUT/rollout.gif" > /dev/null
 $lift export --run "$OUT" --out "$OUT/policy.onnx"
 echo "run: $OUT (metrics.jsonl, TensorBoard events, eval.json, plots/, rollout.gif, policy.onnx)"
+SHIPPED=assets/policies/t1-lowdim-joystick-cpu-walk-s0
+if [ "$TASK" = t1-lowdim-joystick ] && [ -d "$SHIPPED" ]; then
+  mkdir -p "$OUT/shipped"
+  $lift eval --run "$SHIPPED" --envs 256 --seed 1000 > "$OUT/shipped/eval.json"
+  $lift eval --run "$SHIPPED" --envs 256 --seed 1000 --speed 1.0 > "$OUT/shipped/eval-1.0.json"
+  $lift render --run "$SHIPPED" --speed 1.0 --steps 300 --every 3 --contacts --out "$OUT/shipped/walk.gif" > /dev/null
+  $lift export --run "$SHIPPED" --out "$OUT/shipped/policy.onnx"
+  echo "shipped walking policy $SHIPPED: $OUT/shipped (eval.json, eval-1.0.json, walk.gif, policy.onnx;"
+  echo "  its own evaluation at training time: $SHIPPED/eval.json)"
+fi
 echo "$OUT"

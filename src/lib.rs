@@ -1,18 +1,38 @@
 //! lift: a GPU-compute engine for humanoid reinforcement learning (the LIFT pipeline) on wgpu.
 //!
-//! Layers, each using only those below it (DESIGN.md): `ft` → `wm`, `rl` → `envs`, `nn` → `sim` →
-//! `robot`, with `gpu` under `envs` and `sim`.
+//! Layers. Each module uses only the modules its row names, all of them lower in the table
+//! (`io` at the bottom: files and errors; the engine `gpu` → `sim` → `envs` → `rl` → `wm` → `ft`
+//! in the middle; the tools and `qa`, the benchmarks, soak and fuzzer, on top). The command-line binary (`main.rs`, `cli/`)
+//! uses the library from outside. The test `layering` checks every `crate::` path in `src/`
+//! against this table and that the table has no cycle.
+//!
+//! | module | uses |
+//! |---|---|
+//! | `io` | – |
+//! | `logs` | – |
+//! | `nn` | – |
+//! | `gpu` | `io` |
+//! | `robot` | `io` |
+//! | `sim` | `gpu`, `robot` |
+//! | `envs` | `gpu`, `robot`, `sim` |
+//! | `plot` | `io`, `logs` |
+//! | `rl` | `envs`, `gpu`, `io`, `logs`, `nn`, `sim` |
+//! | `sweep` | `io`, `logs`, `rl` |
+//! | `export` | `envs`, `io`, `rl`, `robot` |
+//! | `wm` | `envs`, `gpu`, `io`, `nn`, `rl`, `robot`, `sim` |
+//! | `ft` | `envs`, `gpu`, `io`, `rl`, `robot`, `sim`, `wm` |
+//! | `render` | `envs`, `gpu`, `io`, `plot`, `rl`, `robot`, `sim` |
+//! | `qa` | `envs`, `ft`, `gpu`, `io`, `nn`, `rl`, `robot`, `sim`, `wm` |
 
-pub mod bench;
 pub mod envs;
 pub mod export;
 pub mod ft;
-pub mod fuzz;
 pub mod gpu;
 pub mod io;
 pub mod logs;
 pub mod nn;
 pub mod plot;
+pub mod qa;
 pub mod render;
 pub mod rl;
 pub mod robot;

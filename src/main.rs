@@ -7,7 +7,7 @@ use std::process::ExitCode;
 /// Counts live heap bytes only while `lift bench fuzz` runs an input (a relaxed load per
 /// allocation otherwise), so the fuzzer can flag unbounded allocations.
 #[global_allocator]
-static ALLOC: lift::fuzz::CountingAlloc = lift::fuzz::CountingAlloc;
+static ALLOC: lift::qa::fuzz::CountingAlloc = lift::qa::fuzz::CountingAlloc;
 
 fn main() -> ExitCode {
     quiet_mesa_wsi();

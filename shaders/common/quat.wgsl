@@ -1,6 +1,7 @@
 // Quaternion helpers shared by every kernel.
 // Storage convention: a quaternion is a vec4<f32> holding (w, x, y, z) in (.x, .y, .z, .w),
-// the MuJoCo/Brax order of DESIGN.md. `quat_*` functions take and return that layout.
+// the MuJoCo/Brax order (docs/conventions.md, "Quaternions"). `quat_*` functions take and
+// return that layout.
 
 fn quat_mul(a: vec4<f32>, b: vec4<f32>) -> vec4<f32> {
     let aw = a.x; let av = a.yzw;

@@ -1,5 +1,5 @@
-// Task kernels of the joystick tasks (docs/tasks.md, TASKS_REFERENCE.md §1-3), one invocation
-// per env. This file holds the bindings and the two entry points; the parts are under
+// Task kernels of the joystick tasks (docs/tasks.md), one invocation per env. This file holds
+// the bindings and the two entry points; the parts are under
 // envs/joystick/ (types, state access, sensors, geometry, termination, reset) and the variant's
 // observation writer and reward, which the generated include pulls in (docs/kernels.md):
 //   T1LowDimJoystick     obs_lowdim.wgsl      + reward_lowdim.wgsl

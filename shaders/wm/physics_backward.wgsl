@@ -1,7 +1,7 @@
-// World-model physics step, backward (issue 11): invocation i writes the vector-Jacobian
-// product of the step at row i, given grad_in[i] = dL/d(next row i): dL/d state, action, force
-// (M and b held constant, as the f64 reference src/wm/step.rs). The body, `wm_sample()`, is
-// generated per robot and row layout (src/sim/codegen/wm.rs).
+// World-model physics step, backward (docs/wm.md, "The burn operation"): invocation i writes
+// the vector-Jacobian product of the step at row i, given grad_in[i] = dL/d(next row i): dL/d
+// state, action, force (M and b held constant, as the f64 reference src/wm/step.rs). The body,
+// `wm_sample()`, is generated per robot and row layout (src/sim/codegen/wm.rs).
 // Bindings 0-4: wm/common.wgsl; then
 //   5 grad_in   storage rw    array<f32>  [batch, D]
 //   6 g_state   storage rw    array<f32>  [batch, D]

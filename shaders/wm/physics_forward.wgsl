@@ -1,7 +1,7 @@
-// World-model physics step, forward (issue 11): invocation i maps row i of `state_in` under
-// `action_in[i]` with the residual force `force_in[i]` to `out[i]`. The body, `wm_sample()`, is
-// generated for the robot's tree and the task's row layout when the pipeline is created
-// (src/sim/codegen/wm.rs; the f64 reference is src/wm/step.rs).
+// World-model physics step, forward (docs/wm.md, "The burn operation"): invocation i maps row i
+// of `state_in` under `action_in[i]` with the residual force `force_in[i]` to `out[i]`. The
+// body, `wm_sample()`, is generated for the robot's tree and the task's row layout when the
+// pipeline is created (src/sim/codegen/wm.rs; the f64 reference is src/wm/step.rs).
 // Bindings 0-4: wm/common.wgsl; then
 //   5 out       storage rw    array<f32>  [batch, D] next rows
 //!include wm/common.wgsl

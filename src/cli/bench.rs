@@ -199,7 +199,7 @@ pub fn run(adapter: &str, cmd: BenchCommand) -> Result<()> {
                 bail!("--n, --steps and --reps must be positive");
             }
             let ctx = context(adapter)?;
-            let report = lift::bench::integrate_quat(&ctx, n, steps, reps).context("bench quat")?;
+            let report = lift::qa::bench::integrate_quat(&ctx, n, steps, reps).context("bench quat")?;
             println!("{}", serde_json::to_string_pretty(&report)?);
             Ok(())
         }
@@ -212,7 +212,7 @@ pub fn run(adapter: &str, cmd: BenchCommand) -> Result<()> {
                 if n == 0 || steps == 0 {
                     bail!("--envs and --steps must be positive");
                 }
-                let r = lift::bench::sim(&ctx, &model, &config, n, steps)
+                let r = lift::qa::bench::sim(&ctx, &model, &config, n, steps)
                     .with_context(|| format!("bench sim at {n} envs"))?;
                 eprintln!("{n:>6} envs: {:>12.0} env-steps/s", r.items_per_second);
                 reports.push(r);
@@ -230,7 +230,7 @@ pub fn run(adapter: &str, cmd: BenchCommand) -> Result<()> {
                 let choice = b.parse().with_context(|| format!("--backends {b}"))?;
                 let backend = TrainBackend::resolve(choice, &ctx);
                 let device = ctx.train_device(backend)?;
-                let (secs, loss) = lift::rl::train_probe::time_updates(&device, &sizes, batch, 3, updates);
+                let (secs, loss) = lift::qa::train_probe::time_updates(&device, &sizes, batch, 3, updates);
                 eprintln!(
                     "{backend}: {:.1} ms per update ({:.1} updates/s), final loss {loss:.4}",
                     secs * 1e3,
@@ -289,7 +289,7 @@ pub fn run(adapter: &str, cmd: BenchCommand) -> Result<()> {
             sac.sac.batch = batch;
             sac.sac.fused = !plain;
             let ops = if !plain && backend == TrainBackend::Flex { "fused" } else { "plain" };
-            let secs = lift::rl::train_probe::time_sac_updates(&device, &sac.sac, (o, p, a), warmup, updates);
+            let secs = lift::qa::train_probe::time_sac_updates(&device, &sac.sac, (o, p, a), warmup, updates);
             let flops = lift::rl::fused::update_flops((o, p, a), &actor, &critic, batch);
             eprintln!(
                 "{backend} ({ops}): {:.1} ms per SAC update ({:.2} updates/s), {:.3} GFLOP of products, {:.1} GFLOP/s",
@@ -301,7 +301,7 @@ pub fn run(adapter: &str, cmd: BenchCommand) -> Result<()> {
             // The same products alone, in the update's threading pattern: the bound the update
             // would reach if nothing but the products cost time.
             let products = (ops == "fused").then(|| {
-                let s = lift::rl::train_probe::time_update_products((o, p, a), &actor, &critic, batch, warmup, updates);
+                let s = lift::qa::train_probe::time_update_products((o, p, a), &actor, &critic, batch, warmup, updates);
                 eprintln!(
                     "the update's products alone: {:.1} ms ({:.1} GFLOP/s); the update runs at {:.0} % of that",
                     s * 1e3,
@@ -328,7 +328,7 @@ pub fn run(adapter: &str, cmd: BenchCommand) -> Result<()> {
             }
             let ctx = context(adapter)?;
             let config = lift::envs::TaskConfig::preset(&task).with_context(|| format!("--task {task}"))?;
-            let rows = lift::bench::data_path(&ctx, &config, envs, steps, !host_only)?;
+            let rows = lift::qa::bench::data_path(&ctx, &config, envs, steps, !host_only)?;
             let mut out = Vec::new();
             for (path, secs) in rows {
                 eprintln!(
@@ -357,18 +357,8 @@ pub fn run(adapter: &str, cmd: BenchCommand) -> Result<()> {
             for b in &backends {
                 let backend =
                     TrainBackend::resolve(b.parse().with_context(|| format!("--backends {b}"))?, &ctx);
-                let (device, spec) = match backend {
-                    TrainBackend::Flex => {
-                        (burn::tensor::Device::flex(), lift::wm::StepSpec::cpu(step.clone()))
-                    }
-                    TrainBackend::Wgpu => (
-                        ctx.burn_device()?,
-                        lift::wm::StepSpec::with_gpu(step.clone(), &ctx).context("--backends wgpu")?,
-                    ),
-                    TrainBackend::Ndarray => {
-                        bail!("--backends ndarray: the world model runs on flex or wgpu")
-                    }
-                };
+                let (device, spec) = lift::wm::StepSpec::for_backend(step.clone(), &ctx, backend)
+                    .with_context(|| format!("--backends {b}"))?;
                 for m in &models {
                     let mut cfg = lift::wm::model::WmConfig {
                         model: m
@@ -381,14 +371,8 @@ pub fn run(adapter: &str, cmd: BenchCommand) -> Result<()> {
                     };
                     cfg.l2 = vec![5e-5; hidden.len() + 1];
                     cfg.hidden = hidden.clone();
-                    let r = lift::wm::bench::bench(
-                        spec.clone(),
-                        cfg,
-                        &backend.to_string(),
-                        &device,
-                        reps,
-                        warmup,
-                    )?;
+                    let r =
+                        lift::qa::wm::bench(spec.clone(), cfg, &backend.to_string(), &device, reps, warmup)?;
                     eprintln!(
                         "{} on {backend} ({}): {:.1} ms per training step (best {:.1}), {:.0} predicted transitions/s",
                         r.model,
@@ -410,7 +394,7 @@ pub fn run(adapter: &str, cmd: BenchCommand) -> Result<()> {
             }
             let modes = actions
                 .iter()
-                .map(|a| a.parse::<lift::envs::soak::SoakActions>().map_err(anyhow::Error::msg))
+                .map(|a| a.parse::<lift::qa::soak::SoakActions>().map_err(anyhow::Error::msg))
                 .collect::<Result<Vec<_>>>()
                 .context("--actions")?;
             let tasks: Vec<String> = if tasks.is_empty() {
@@ -427,7 +411,7 @@ pub fn run(adapter: &str, cmd: BenchCommand) -> Result<()> {
             for config in &configs {
                 let sim = lift::envs::VecEnv::default_sim(config);
                 for &mode in &modes {
-                    let r = lift::envs::soak::soak(&ctx, config, &sim, envs, steps, mode, seed)
+                    let r = lift::qa::soak::soak(&ctx, config, &sim, envs, steps, mode, seed)
                         .with_context(|| format!("--tasks {}", config.name))?;
                     eprintln!(
                         "{} {:?}: {} env-steps in {:.0} s, {} episodes, {} flagged env-steps, {} non-finite values",
@@ -462,8 +446,10 @@ pub fn run(adapter: &str, cmd: BenchCommand) -> Result<()> {
             let device = ctx.train_device(backend)?;
             let flags = "--starts, --horizon, --hidden, --reps";
             let r = match target {
-                None => lift::ft::bench::bench_rollout(&ctx, &device, starts, horizon, &hidden, reps, warmup)
-                    .context(flags)?,
+                None => {
+                    lift::qa::rollout::bench_rollout(&ctx, &device, starts, horizon, &hidden, reps, warmup)
+                        .context(flags)?
+                }
                 Some(name) => {
                     let lift::ft::target::Target::Humanoid(t) =
                         lift::ft::target::Target::load(&name).context("--target")?
@@ -474,9 +460,8 @@ pub fn run(adapter: &str, cmd: BenchCommand) -> Result<()> {
                     };
                     let src = lift::envs::TaskConfig::preset(&t.base_task).context("--target")?;
                     let sim = lift::envs::VecEnv::default_sim(&src);
-                    let (known, step) =
-                        lift::ft::humanoid::source_physics(&ctx, &src, &sim, backend == TrainBackend::Wgpu)?;
-                    lift::ft::bench::bench_rollout_humanoid(
+                    let (known, step) = lift::ft::humanoid::source_physics(&ctx, &src, &sim, backend)?;
+                    lift::qa::rollout::bench_rollout_humanoid(
                         &ctx, &device, &t, known, step, starts, horizon, &hidden, reps, warmup,
                     )
                     .context(flags)?
@@ -516,7 +501,7 @@ fn fuzz(
         bail!("--execs must be >= 1");
     }
     let scratch = out.join("scratch");
-    let all = lift::fuzz::targets(&scratch);
+    let all = lift::qa::fuzz::targets(&scratch);
     if list {
         for t in &all {
             println!("{:<12} {} ({} seeds)", t.name, t.what, t.seeds.len());
@@ -531,10 +516,10 @@ fn fuzz(
     }
     let chosen: Vec<_> =
         all.iter().filter(|t| names.is_empty() || names.iter().any(|n| n == t.name)).collect();
-    let budget = lift::fuzz::Budget { execs, seconds };
+    let budget = lift::qa::fuzz::Budget { execs, seconds };
     let mut reports = Vec::new();
     for t in chosen {
-        let r = lift::fuzz::fuzz(t, budget, seed, &scratch);
+        let r = lift::qa::fuzz::fuzz(t, budget, seed, &scratch);
         eprintln!(
             "{:<12} {:>8} execs in {:>5.1} s ({:>7.0}/s): {} accepted, {} rejected, {} findings, slowest {:.1} ms, peak {}",
             r.target,
@@ -554,12 +539,12 @@ fn fuzz(
         reports.push(r);
     }
     let findings: usize = reports.iter().map(|r| r.findings).sum();
-    let saved = lift::fuzz::save_findings(&reports, &out.join("findings")).context("--out")?;
+    let saved = lift::qa::fuzz::save_findings(&reports, &out.join("findings")).context("--out")?;
     let execs: usize = reports.iter().map(|r| r.execs).sum();
     println!(
         "{}",
         serde_json::to_string_pretty(&serde_json::json!({ "bench": "fuzz", "seed": seed, "execs": execs,
-            "findings": findings, "allocations_counted": lift::fuzz::allocations_tracked(),
+            "findings": findings, "allocations_counted": lift::qa::fuzz::allocations_tracked(),
             "saved": saved, "targets": reports }))?
     );
     if findings > 0 {

@@ -238,7 +238,7 @@ pub fn bench(adapter: &str, task: &str, envs: &[usize], steps: usize, reps: usiz
         if n == 0 || steps == 0 {
             bail!("--envs and --steps must be positive");
         }
-        let (e, s) = lift::bench::env(&ctx, &config, n, steps, reps)
+        let (e, s) = lift::qa::bench::env(&ctx, &config, n, steps, reps)
             .with_context(|| format!("bench env at {n} envs"))?;
         let overhead = s.items_per_second / e.items_per_second - 1.0;
         eprintln!(

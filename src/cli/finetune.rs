@@ -248,9 +248,8 @@ fn known_of(rc: &FtRunConfig, ctx: &lift::gpu::GpuContext) -> Result<(KnownModel
     match &rc.source {
         None => Ok((KnownModel::from(known_physics(&PendulumPhysics::default())?), None)),
         Some((task, sim)) => {
-            let (known, step) =
-                lift::ft::humanoid::source_physics(ctx, task, sim, rc.backend == TrainBackend::Wgpu)
-                    .with_context(|| format!("task `{}`", task.name))?;
+            let (known, step) = lift::ft::humanoid::source_physics(ctx, task, sim, rc.backend)
+                .with_context(|| format!("task `{}`", task.name))?;
             Ok((known, Some(step)))
         }
     }

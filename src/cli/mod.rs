@@ -1,5 +1,8 @@
-//! Command tree (clap derive). Each subcommand turns its flags into plain options and calls the
-//! library; output is human-readable text or, with `--json`, one JSON document on stdout.
+//! Command tree (clap derive). Each subcommand turns its flags into the library's options, runs
+//! the library, maps the library's errors onto its flags and prints: human-readable text or,
+//! with `--json`, one JSON document on stdout. Some subcommands still hold parts of their run's
+//! lifecycle here (the world-model and finetuning run files and loops, the sweep's ask/tell
+//! loop), which belong in the library.
 
 mod bench;
 mod env;

@@ -33,6 +33,10 @@ pub struct RenderArgs {
     /// Mark the contact points that touch the ground (red).
     #[arg(long)]
     contacts: bool,
+    /// A fixed forward command (m/s): every step of the rollout commanded (V, 0, 0) instead of
+    /// the task's own commands (humanoid joystick tasks).
+    #[arg(long)]
+    speed: Option<f64>,
     /// rollout.gif, rollout.mp4 (needs ffmpeg) or a directory for frame_NNNN.png files.
     #[arg(long)]
     out: PathBuf,
@@ -87,6 +91,10 @@ pub fn run(adapter: &str, args: RenderArgs) -> Result<()> {
             let sim = VecEnv::default_sim(&c);
             (c, sim, None)
         }
+    };
+    let task = match args.speed {
+        Some(v) => task.with_forward_command(v).map_err(anyhow::Error::msg).context("--speed")?,
+        None => task,
     };
     let policy = match (&learner, args.policy.as_str()) {
         (Some(l), _) => Policy::Learner(l),

@@ -215,21 +215,23 @@ fn resolve_backend(
     step: &Plant,
 ) -> Result<(TrainBackend, burn::tensor::Device, KnownModel, String)> {
     let backend = TrainBackend::resolve(flag.parse().with_context(|| format!("--backend {flag}"))?, ctx);
-    match backend {
-        TrainBackend::Flex => {
-            Ok((backend, burn::tensor::Device::flex(), step.cpu(), ctx.summary.name.clone()))
+    let (device, spec) = match step {
+        Plant::Robot(s) => {
+            let (device, spec) = StepSpec::for_backend(s.clone(), ctx, backend)
+                .with_context(|| format!("--backend {flag}"))?;
+            (device, spec.into())
         }
-        TrainBackend::Wgpu => {
-            let spec = match step {
-                Plant::Robot(s) => StepSpec::with_gpu(s.clone(), ctx).context("--backend wgpu")?.into(),
-                Plant::Pendulum(p) => (*p).into(),
+        Plant::Pendulum(p) => {
+            let (device, _) = match backend {
+                TrainBackend::Ndarray => bail!(
+                    "--backend ndarray: the world model's physics step runs on flex or wgpu, not ndarray"
+                ),
+                b => (ctx.train_device(b)?, ()),
             };
-            Ok((backend, ctx.burn_device()?, spec, ctx.summary.name.clone()))
+            (device, (*p).into())
         }
-        TrainBackend::Ndarray => {
-            bail!("--backend ndarray: the world model's physics step runs on flex or wgpu")
-        }
-    }
+    };
+    Ok((backend, device, spec, ctx.summary.name.clone()))
 }
 
 /// config.json of a world-model run.

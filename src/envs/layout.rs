@@ -4,7 +4,7 @@
 //! bounds (constants in its generated include), the CPU oracle (`RowWriter`) and the tables in
 //! docs/tasks.md (`Layout::markdown`) are all made from these tables.
 
-use super::task::Variant;
+use super::variant::Variant;
 
 /// How a field's raw value becomes the stored one.
 #[derive(Clone, Debug, PartialEq)]

@@ -1,16 +1,29 @@
-//! Tasks on the device: the LIFT T1 12-DoF joystick tasks (pretraining and finetune variants,
-//! flat and rough), batched as `VecEnv` over the simulator. docs/tasks.md.
+//! Tasks on the device, batched as `VecEnv` over the simulator (docs/tasks.md): LIFT's T1
+//! 12-DoF joystick tasks (the pretraining and finetune variants, flat and rough) and MuJoCo
+//! Playground's T1 (23-DoF) and G1 (29-DoF) joystick tasks, all from one task kernel, and the
+//! pendulum swing-up that the learning stack is checked on.
+//!
+//! - `task`: every task's settings (`TaskConfig`) and the named presets; `variant`: which
+//!   layouts, clock and reward formulas a task uses;
+//! - `layout`: the observation layouts as tables the kernel and the oracle both read;
+//! - `joystick`: the task kernel's host side and its generated include (`joystick::include`);
+//! - `vec_env` (`VecEnv`), `vec_env_batch` and `batch` (`BatchEnv`): stepping many envs, as
+//!   host rows or device tensors;
+//! - `pendulum`: the pendulum task on the device;
+//! - `reference`: the CPU f64 oracle of the task kernel; `parity`: MuJoCo-recorded states mapped
+//!   into it; `rng`: the kernels' counter-based generator on the host.
+//!
+//! The numeric soak that steps these tasks under adversarial actions is `qa::soak`.
 
 pub mod batch;
 pub mod joystick;
-pub mod joystick_include;
 pub mod layout;
 pub mod parity;
 pub mod pendulum;
 pub mod reference;
 pub mod rng;
-pub mod soak;
 pub mod task;
+pub mod variant;
 mod vec_env;
 mod vec_env_batch;
 

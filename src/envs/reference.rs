@@ -1,7 +1,7 @@
-//! CPU f64 oracle of the joystick task kernel (`shaders/envs/joystick.wgsl`): the observation
-//! rows, reward terms, reward and termination of one env in a given state, written from the task
-//! definitions (TASKS_REFERENCE.md §1-3) on `robot::dynamics`. Noise-free: tests
-//! run the kernel with observation noise off and check the noise bounds separately.
+//! CPU f64 oracle of the joystick task kernel (`shaders/envs/joystick.wgsl`): the observation rows,
+//! reward terms, reward and termination of one env in a given state, written from the task
+//! definitions (docs/tasks.md) on `robot::dynamics`. Noise-free: tests run the kernel with
+//! observation noise off and check the noise bounds separately.
 
 use std::f64::consts::PI;
 
@@ -399,7 +399,8 @@ pub fn foot_height_target(phi: f64, h: f64) -> f64 {
     if x <= 0.5 { h * bezier(2.0 * x) } else { h * (1.0 - bezier(2.0 * x - 1.0)) }
 }
 
-/// Playground T1Joystick / G1Joystick (TASKS_REFERENCE.md §3), `PLAYGROUND_TERMS` order.
+/// Playground T1Joystick / G1Joystick (docs/tasks.md, "Playground T1Joystick and G1Joystick"),
+/// `PLAYGROUND_TERMS` order.
 fn evaluate_playground(
     config: &TaskConfig,
     model: &RobotModel,

@@ -1,13 +1,14 @@
-//! Task definitions: the T1 12-DoF joystick tasks of LIFT (TASKS_REFERENCE.md §1-2) and
-//! Playground's T1 (23-DoF) and G1 (29-DoF) joystick tasks (§3), as configuration that the task
-//! kernels read. Every number lives here, none in shader literals
-//! (docs/tasks.md lists them with their sources and the deviations from the released code).
+//! Task definitions: the T1 12-DoF joystick tasks of LIFT and Playground's T1 (23-DoF) and G1
+//! (29-DoF) joystick tasks, as configuration that the task kernels read. Every number lives here,
+//! none in shader literals (docs/tasks.md lists them with their sources and the deviations from the
+//! released code).
 
 use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
 use super::EnvError;
+pub use super::variant::Variant;
 
 /// The reward terms of the T1 low-dim tasks, in the order of the per-term buffer.
 pub const REWARD_TERMS: [&str; 23] = [
@@ -88,53 +89,6 @@ impl TrackingReader {
     }
 }
 
-/// Which observation layout, gait clock and reward formulas the kernel uses.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Variant {
-    /// T1LowDimJoystick: Playground layout (actor 47, privileged 109), phase clock.
-    Joystick,
-    /// T1LowDimSimFinetune: normalized layouts (actor 47, privileged 55, world-model 57),
-    /// Booster-Gym clock, simplified reward.
-    SimFinetune,
-    /// Playground T1Joystick (23-DoF): actor 85, privileged 180, T1 reward formulas.
-    T1Joystick,
-    /// Playground G1Joystick (29-DoF): actor 103, privileged 216, G1 reward formulas (pelvis
-    /// IMU, torso orientation, contact-force and hand-thigh collision terms, foot-foot
-    /// termination).
-    G1Joystick,
-}
-
-impl Variant {
-    pub const ALL: [Variant; 4] =
-        [Variant::Joystick, Variant::SimFinetune, Variant::T1Joystick, Variant::G1Joystick];
-
-    /// The name of the variant's constant in the task kernel (`VARIANT == VARIANT_SIM_FINETUNE`).
-    pub fn wgsl_name(self) -> &'static str {
-        match self {
-            Variant::Joystick => "VARIANT_LOWDIM_JOYSTICK",
-            Variant::SimFinetune => "VARIANT_SIM_FINETUNE",
-            Variant::T1Joystick => "VARIANT_T1_JOYSTICK",
-            Variant::G1Joystick => "VARIANT_G1_JOYSTICK",
-        }
-    }
-
-    /// The Playground layouts (T1Joystick, G1Joystick).
-    pub fn is_playground(self) -> bool {
-        matches!(self, Variant::T1Joystick | Variant::G1Joystick)
-    }
-
-    /// The kernel's VARIANT constant.
-    pub fn code(self) -> u32 {
-        match self {
-            Variant::Joystick => 0,
-            Variant::SimFinetune => 1,
-            Variant::T1Joystick => 2,
-            Variant::G1Joystick => 3,
-        }
-    }
-}
-
 /// A shape fixed to a link, for the contact sensors of the Playground tasks (lift simulates
 /// only foot-ground contact; these pairs are overlap tests, as MuJoCo's `found` sensors of
 /// Playground's explicit contact pairs).
@@ -156,7 +110,8 @@ pub struct SensorGeom {
     pub shape: GeomShape,
 }
 
-/// What the Playground T1/G1 tasks need beyond the common fields (TASKS_REFERENCE.md §3).
+/// What the Playground T1/G1 tasks need beyond the common fields (docs/tasks.md, "Playground
+/// T1Joystick and G1Joystick").
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlaygroundConfig {
@@ -206,8 +161,8 @@ pub enum TerrainKind {
 pub enum Termination {
     /// Trunk up-vector z < 0, or a non-finite state (the released pretraining tasks).
     Fall,
-    /// Fall plus the world-model safety bounds (TASKS_REFERENCE.md §2 "World-model / Brax
-    /// termination").
+    /// Fall plus the world-model safety bounds of LIFT's Brax finetune env (docs/tasks.md,
+    /// "T1LowDimJoystick": strict termination).
     Strict,
 }
 
@@ -253,8 +208,8 @@ pub struct TaskConfig {
     pub episode_length: u32,
     /// PD target = default pose + action_scale · clamp(action, −1, 1).
     pub action_scale: f64,
-    /// Clip the PD target to the joint range (the explicit PD of LIFT's Brax finetune env,
-    /// TASKS_REFERENCE.md §2 (B)) (default: false).
+    /// Clip the PD target to the joint range (the explicit PD of LIFT's Brax finetune env, the
+    /// `t1-sim-to-sim` target of docs/finetune.md) (default: false).
     #[serde(default)]
     pub clip_target: bool,
     pub noise: bool,
@@ -350,7 +305,8 @@ impl TaskConfig {
         Ok(c)
     }
 
-    /// T1LowDimJoystick (TASKS_REFERENCE.md §1, the paper's pretraining table).
+    /// T1LowDimJoystick (docs/tasks.md, "T1LowDimJoystick"; the scales are the LIFT paper's
+    /// pretraining reward table).
     pub fn t1_lowdim_joystick() -> Self {
         Self {
             name: "t1-lowdim-joystick".into(),
@@ -427,8 +383,9 @@ impl TaskConfig {
         }
     }
 
-    /// T1LowDimSimFinetune (TASKS_REFERENCE.md §2, the paper's finetune table): normalized
-    /// layouts, no noise, σ 0.1, strict termination, a fixed forward command.
+    /// T1LowDimSimFinetune (docs/tasks.md, "T1LowDimSimFinetune"; the scales are the LIFT
+    /// paper's finetune reward table): normalized layouts, no noise, σ 0.1, strict termination,
+    /// a fixed forward command.
     pub fn t1_lowdim_sim_finetune() -> Self {
         Self {
             name: "t1-lowdim-sim-finetune".into(),
@@ -457,7 +414,7 @@ impl TaskConfig {
         }
     }
 
-    /// Playground T1Joystick on the 23-DoF T1 (TASKS_REFERENCE.md §3; mujoco_playground
+    /// Playground T1Joystick on the 23-DoF T1 (docs/tasks.md; mujoco_playground
     /// `locomotion/t1/joystick.py` and `randomize.py`).
     pub fn t1_joystick() -> Self {
         let base = Self::t1_lowdim_joystick();
@@ -530,7 +487,7 @@ impl TaskConfig {
         }
     }
 
-    /// Playground G1Joystick on the 29-DoF G1 (TASKS_REFERENCE.md §3; mujoco_playground
+    /// Playground G1Joystick on the 29-DoF G1 (docs/tasks.md; mujoco_playground
     /// `locomotion/g1/joystick.py` and `randomize.py`).
     pub fn g1_joystick() -> Self {
         let base = Self::t1_lowdim_joystick();

@@ -228,6 +228,17 @@ impl VecEnv {
         self.kernels.encode_post(pass);
     }
 
+    /// Every env's generalized positions (the simulator's q: base position, base quaternion
+    /// w-first, joints), env order; what a viewer draws.
+    pub fn positions(&self, ctx: &GpuContext) -> Result<Vec<Vec<f32>>, EnvError> {
+        Ok(self.sim.state.read_all(ctx)?.0)
+    }
+
+    /// The ground the envs stand on.
+    pub fn terrain(&self) -> &crate::sim::Terrain {
+        &self.sim.terrain
+    }
+
     /// Submit `steps` control steps with the actions in `self.actions` (no wait).
     pub fn step(&self, ctx: &GpuContext, steps: usize) {
         let mut enc =

@@ -3,7 +3,7 @@
 //! statistics, `(x − mean) / sqrt(var + eps)` clipped to ±clip), the actor MLP (Gemm + swish),
 //! the first half of its output (the pre-squash mean μ) and `tanh(μ)`. The graph's input is
 //! `obs` [batch, obs_dim] and its output `action` [batch, act_dim]; the model's metadata say how
-//! to fill the observation and how to apply the action (docs/export.md).
+//! to fill the observation and how to apply the action (docs/tools.md, "`lift export`").
 
 pub mod onnx;
 

@@ -1,4 +1,4 @@
-//! `FinetuneConfig`: every number of Algorithm 1 (TASKS_REFERENCE.md §5) with the released
+//! `FinetuneConfig`: every number of Algorithm 1 (docs/finetune.md, "The loop") with the released
 //! values as defaults, and the methods compared.
 
 use super::FtError;
@@ -74,7 +74,8 @@ pub struct FinetuneConfig {
     pub init_log_alpha: f64,
     pub lr_alpha: f64,
     pub target_entropy_coef: f64,
-    /// σ-noise on the actor's observation of imagined states (§4 item 10).
+    /// σ-noise on the actor's observation of imagined states (docs/finetune.md, "Imagination
+    /// rollouts").
     pub obs_noise: bool,
     /// The SAC baseline: gradient updates per env step (minibatch as LIFT's).
     pub sac_updates_per_step: usize,
@@ -186,7 +187,8 @@ mod tests {
     #[test]
     fn schedules_match_the_released_numbers() {
         let c = FinetuneConfig::default();
-        // §5: hupts 10, 257, 505, …, capped at 1000; H 1 at epoch 0 to 20 at epoch 10;
+        // The released schedules (docs/finetune.md, "The loop"): hupts 10, 257, 505, …, capped
+        // at 1000; H 1 at epoch 0 to 20 at epoch 10;
         // capacity 4,000 at epoch 0, 205,600 at epoch 1, then 400,000.
         assert_eq!((c.hupts(0), c.hupts(1), c.hupts(2), c.hupts(4), c.hupts(5)), (10, 257, 505, 1000, 1000));
         assert_eq!(

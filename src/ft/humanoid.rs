@@ -1,6 +1,6 @@
-//! Finetuning a humanoid task (issue 12 items 1–3): imagination with the target task's own
-//! kernel (`ft::judge`), the σ-noise map of the world-model row onto the actor row, and the
-//! world model's known physics of the source task.
+//! Finetuning a humanoid task (docs/finetune.md, "Humanoid imagination"): imagination with the
+//! target task's own kernel (`ft::judge`), the σ-noise map of the world-model row onto the actor
+//! row, and the world model's known physics of the source task.
 
 use std::sync::Arc;
 
@@ -17,25 +17,22 @@ use super::target::HumanoidTarget;
 
 /// The world model's known physics of a humanoid source task: its row step under the task's
 /// settings `task` and simulator `sim` (the pretraining run's), and the operation on the
-/// training backend (`on_gpu`: with the device kernels compiled on `ctx`).
+/// training backend `backend` (`wm::StepSpec::for_backend`).
 pub fn source_physics(
     ctx: &GpuContext,
     task: &crate::envs::TaskConfig,
     sim: &crate::sim::SimConfig,
-    on_gpu: bool,
+    backend: crate::gpu::TrainBackend,
 ) -> Result<(crate::wm::KnownModel, Arc<RowStep>), FtError> {
     let model = crate::robot::RobotModel::load(&task.robot).map_err(crate::envs::EnvError::from)?;
     let step = Arc::new(RowStep::new(task, &model, sim)?);
-    let spec = if on_gpu {
-        crate::wm::StepSpec::with_gpu(step.clone(), ctx)?
-    } else {
-        crate::wm::StepSpec::cpu(step.clone())
-    };
+    let (_, spec) = crate::wm::StepSpec::for_backend(step.clone(), ctx, backend)?;
     Ok((spec.into(), step))
 }
 
-/// The actor-row fields that get the predicted σ as noise (TASKS_REFERENCE.md §4 item 5: the
-/// gravity, ω, q and q̇ blocks), with the keys of their copies in the world-model row.
+/// The actor-row fields that get the predicted σ as noise (the gravity, ω, q and q̇ blocks, as
+/// in LIFT's released code; docs/finetune.md, "Imagination rollouts"), with the keys of their
+/// copies in the world-model row.
 pub const NOISED_FIELDS: [(&str, &str); 4] = [
     ("GRAVITY", "ACTOR_GRAVITY"),
     ("GYRO", "ACTOR_GYRO"),

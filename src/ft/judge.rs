@@ -1,20 +1,19 @@
 //! `Judge`: the task kernel's own reward, termination and observation of imagined transitions
-//! (TASKS_REFERENCE.md §4 items 6–8; issue 12 item 2). An imagination env is a `VecEnv` of the
-//! target task with one env per imagined row that is never stepped: for a batch of transitions
-//! `s_t → s_{t+1}` under `a_t` (normalized world-model rows), a generated loader
-//! (`shaders/envs/judge_load.wgsl`, `sim::codegen::wm_load_wgsl`) decodes `s_{t+1}` into the
-//! simulator state with the world model's own codec, and `s_t` into the task state the
-//! transition starts from (command, gait frequency and phase, the previous action); then the
-//! task kernel's `post_step` runs with `FLAG_JUDGE`: forward kinematics **of the reached
-//! state**, the sensors, the reward terms, the termination, the clock advanced, and the
-//! observation rows of the reached state, with no truncation and no reset. One source for the
-//! reward of the simulator and of imagination. On the simulator's wgpu device the rows move by
-//! buffer copies inside one submit (no host round trip); elsewhere through the host.
+//! (docs/finetune.md, "Humanoid imagination"). An imagination env is a `VecEnv` of the target task
+//! with one env per imagined row that is never stepped: for a batch of transitions `s_t → s_{t+1}`
+//! under `a_t` (normalized world-model rows), a generated loader (`shaders/envs/judge_load.wgsl`,
+//! `sim::codegen::wm_load_wgsl`) decodes `s_{t+1}` into the simulator state with the world model's
+//! own codec, and `s_t` into the task state the transition starts from (command, gait frequency and
+//! phase, the previous action); then the task kernel's `post_step` runs with `FLAG_JUDGE`: forward
+//! kinematics **of the reached state**, the sensors, the reward terms, the termination, the clock
+//! advanced, and the observation rows of the reached state, with no truncation and no reset. One
+//! source for the reward of the simulator and of imagination. On the simulator's wgpu device the
+//! rows move by buffer copies inside one submit (no host round trip); elsewhere through the host.
 //!
 //! Not covered: reward terms that read the simulator's step outputs (actuator torques and
 //! accelerations) have no value for an imagined transition, so a task that weights them is
-//! refused. The released code's one-step lag of the link-based terms (FK of `s_t`, §4 item 6)
-//! is not reproduced.
+//! refused. The released code's one-step lag of the link-based terms (FK of `s_t`, not of the
+//! predicted state; docs/finetune.md, "Not built") is not reproduced.
 
 use burn::tensor::Tensor;
 

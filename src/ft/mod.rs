@@ -1,7 +1,6 @@
-//! Finetuning (LIFT stage 3, TASKS_REFERENCE.md §5, docs/finetune.md): a pretrained policy
-//! adapts to a target environment, collecting data there only with its deterministic policy
-//! while all exploration happens inside the world model (Algorithm 1), and the baselines the
-//! paper compares with.
+//! Finetuning (LIFT stage 3, docs/finetune.md): a pretrained policy adapts to a target environment,
+//! collecting data there only with its deterministic policy while all exploration happens inside
+//! the world model (Algorithm 1), and the baselines the paper compares with.
 //!
 //! - `config`: every number of the loop (`FinetuneConfig`, the paper's by default) and the
 //!   methods (`Method`);
@@ -14,9 +13,15 @@
 //! - `run`: Algorithm 1 and the SAC baseline, per epoch;
 //! - `store`: the per-epoch checkpoint (learner, model, the whole env buffer) for resuming;
 //! - `pendulum`: the CI-sized system: the pendulum as a robot (known physics from its URDF),
-//!   targets that change its mass, length and joint friction.
+//!   targets that change its mass, length and joint friction;
+//! - `target`: humanoid finetuning targets as files (a named change of a task and its simulator);
+//! - `humanoid`: what a humanoid task adds (the world model's known physics of the source task,
+//!   the σ-noise map of the world-model row onto the actor row);
+//! - `judge`: the target task kernel's own reward, termination and observation of imagined
+//!   transitions.
+//!
+//! `lift bench rollout` (imagined transitions per second) is `qa::rollout`.
 
-pub mod bench;
 pub mod bridge;
 pub mod buffer;
 pub mod collect;

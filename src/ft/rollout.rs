@@ -1,11 +1,11 @@
-//! Imagination rollouts (TASKS_REFERENCE.md §4 items 5, 8, 10; paper Algorithm 1 line 9): from
-//! start states of the env buffer, H steps of the world model with the stochastic actor. Each
-//! step: the actor acts on the (σ-noised) observation of the current state, the model predicts
-//! the next state's mean and log-variance, the task's own code gives reward and termination of
-//! the transition, and rows that are done start again from their start state. The propagated
-//! state is the mean; the predicted σ only perturbs what the actor sees. Everything stays on
-//! the training device within the rollout; rows with a non-finite value (a diverged model) are
-//! dropped after it, counted, and restart from their start state like done ones.
+//! Imagination rollouts (docs/finetune.md, "Imagination rollouts"; paper Algorithm 1 line 9): from
+//! start states of the env buffer, H steps of the world model with the stochastic actor. Each step:
+//! the actor acts on the (σ-noised) observation of the current state, the model predicts the next
+//! state's mean and log-variance, the task's own code gives reward and termination of the
+//! transition, and rows that are done start again from their start state. The propagated state is
+//! the mean; the predicted σ only perturbs what the actor sees. Everything stays on the training
+//! device within the rollout; rows with a non-finite value (a diverged model) are dropped after it,
+//! counted, and restart from their start state like done ones.
 
 use burn::tensor::{Bool, Device, Distribution, Int, Tensor, TensorData};
 

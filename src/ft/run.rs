@@ -1,4 +1,4 @@
-//! Algorithm 1 (TASKS_REFERENCE.md §5) and the SAC baseline, one epoch at a time.
+//! Algorithm 1 (docs/finetune.md, "The loop") and the SAC baseline, one epoch at a time.
 //!
 //! LIFT (and the MBPO / SSRL variants, which differ in the model and the starting networks):
 //! prefill with the deterministic policy; then per epoch e: (1) fit the world model on the

@@ -1,10 +1,10 @@
-//! Finetuning targets as configuration (issue 12 item 1): a named, file-defined change of a
-//! task and its simulator settings. A humanoid target file holds `name`, `description`,
-//! `base_task` (the preset it changes), `speed` (the fixed forward command, m/s), and `[task]`
-//! and `[sim]` tables merged into the preset's `TaskConfig` and its default `SimConfig` exactly
-//! as a `--config` file's are (an unknown key is an error naming the file and the key). A
-//! pendulum target (`[pendulum]`) is `ft::pendulum::PendulumTarget`. Shipped targets live in
-//! `assets/targets/` and are embedded.
+//! Finetuning targets as configuration (docs/finetune.md, "Humanoid targets as files"): a named,
+//! file-defined change of a task and its simulator settings. A humanoid target file holds `name`,
+//! `description`, `base_task` (the preset it changes), `speed` (the fixed forward command, m/s),
+//! and `[task]` and `[sim]` tables merged into the preset's `TaskConfig` and its default
+//! `SimConfig` exactly as a `--config` file's are (an unknown key is an error naming the file and
+//! the key). A pendulum target (`[pendulum]`) is `ft::pendulum::PendulumTarget`. Shipped targets
+//! live in `assets/targets/` and are embedded.
 
 use std::path::Path;
 

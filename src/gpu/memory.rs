@@ -1,8 +1,8 @@
-//! Memory estimates checked before training allocates (issue 15, item 4): the bytes a
-//! structure needs in all and in its largest single tensor, against the adapter's buffer
-//! limits (burn's wgpu backend puts each tensor in one storage buffer) or the host memory
-//! available (burn flex and ndarray), so an impossible setting is a one-line error naming the
-//! setting and the number that fits instead of an allocation failure deep inside a run.
+//! Memory estimates checked before training allocates (docs/reliability.md, "Input validation and
+//! resource limits"): the bytes a structure needs in all and in its largest single tensor, against
+//! the adapter's buffer limits (burn's wgpu backend puts each tensor in one storage buffer) or the
+//! host memory available (burn flex and ndarray), so an impossible setting is a one-line error
+//! naming the setting and the number that fits instead of an allocation failure deep inside a run.
 
 use super::{GpuContext, TrainBackend};
 

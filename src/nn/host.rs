@@ -1,10 +1,10 @@
-//! Fused MLP operations on the host, for the CPU training path (issue 13, docs/PERF.md "SAC on
-//! the CPU"): matrix products through `gemm` (the kernels burn flex itself calls, AVX-512 where
-//! the CPU has it), and every elementwise step fused into one pass over its rows:
-//! bias + swish (keeping σ(z) for the backward pass), swish' ⊙ upstream gradient together with the
-//! bias-gradient reduction, and one AdamW step (moments, bias correction, weight decay) per
-//! parameter tensor. No autodiff graph: the backward pass is written out by hand and checked
-//! against burn's autodiff in the tests below.
+//! Fused MLP operations on the host, for the CPU training path (docs/PERF.md, "SAC on the CPU"):
+//! matrix products through `gemm` (the kernels burn flex itself calls, AVX-512 where the CPU has
+//! it), and every elementwise step fused into one pass over its rows: bias + swish (keeping σ(z)
+//! for the backward pass), swish' ⊙ upstream gradient together with the bias-gradient reduction,
+//! and one AdamW step (moments, bias correction, weight decay) per parameter tensor. No autodiff
+//! graph: the backward pass is written out by hand and checked against burn's autodiff in the tests
+//! below.
 //!
 //! Layouts follow burn's `Linear` (weight `[in, out]` row-major, `y = x W + b`) so that parameters
 //! move between a burn `Mlp` and a `HostMlp` as flat copies.

@@ -541,35 +541,33 @@ pub fn record(ctx: &GpuContext, spec: &RolloutSpec, policy: Policy<'_>) -> Resul
         cameras: Vec::new(),
         episodes_ended: 0,
     };
-    let nu = env.nu();
+    // Driven through the env's public API only: the rows to act on, one batched step, the
+    // simulator's positions to draw.
+    let (nu, obs_dim) = (env.nu(), env.dims().0);
+    let (mut obs, _) = env.current(ctx)?;
     for t in 0..=spec.steps {
         if t > 0 {
             let actions = match &policy {
                 Policy::Zero => vec![0.0; nu],
                 Policy::Random => crate::envs::rng::uniform_actions(nu, t as u32, spec.seed, 0x7e4d),
-                Policy::Learner(l) => {
-                    let (obs, _) = env.current(ctx)?;
-                    l.act(obs, env.dims().0, false)
-                }
+                Policy::Learner(l) => l.act(obs.clone(), obs_dim, false),
             };
-            env.write_actions(ctx, &actions)?;
-            env.step(ctx, 1);
-            let rdone = env.rdone.read(ctx)?;
-            out.episodes_ended += usize::from(rdone[1] != 0.0 || rdone[2] != 0.0);
+            let r = env.step_rows(ctx, &actions)?;
+            out.episodes_ended += usize::from(r.terminated[0] != 0.0 || r.truncated[0] != 0.0);
+            obs = r.obs;
         }
         if t % spec.every.max(1) != 0 {
             continue;
         }
-        let (qs, _) = env.sim.state.read_all(ctx)?;
-        let q: Vec<f64> = qs[0].iter().map(|&x| x as f64).collect();
+        let q: Vec<f64> = env.positions(ctx)?[0].iter().map(|&x| x as f64).collect();
         let base = DVec3::new(q[0], q[1], q[2]);
         if ground_centre.is_none_or(|c| (c - base).truncate().length() > 4.0) {
             let c = DVec3::new(base.x.round(), base.y.round(), 0.0);
-            renderer.set_ground(ctx, &env.sim.terrain, c, 8.0, 0.125);
+            renderer.set_ground(ctx, env.terrain(), c, 8.0, 0.125);
             ground_centre = Some(c);
         }
         let camera = Camera::follow(base, 2.6, aspect);
-        let scene = Scene::robot(&model, &q, spec.contacts.then_some(&env.sim.terrain));
+        let scene = Scene::robot(&model, &q, spec.contacts.then_some(env.terrain()));
         out.frames.push(renderer.render(ctx, &camera, &scene)?);
         out.bases.push(base);
         out.cameras.push(camera);

@@ -6,9 +6,9 @@ use burn::tensor::Device;
 use crate::envs::pendulum::PendulumEnv;
 use crate::gpu::GpuContext;
 
+use super::config::Losses;
 use super::error::RlError;
 use super::learner::{Learner, TrainConfig};
-use super::sac::{Losses, SacConfig};
 use super::train::{EvalPlan, evaluate, train};
 
 #[derive(Clone, Debug, serde::Serialize)]
@@ -19,37 +19,10 @@ pub struct PendulumRun {
 }
 
 impl Default for PendulumRun {
+    /// The pendulum preset (`rl::presets`, "pendulum") and 32 evaluation envs.
     fn default() -> Self {
-        Self {
-            envs: 8,
-            eval_envs: 32,
-            train: TrainConfig {
-                iterations: 1250,
-                updates_per_step: 8,
-                min_fill: 512,
-                replay_capacity: 10_000,
-                normalize: false,
-                seed: 1,
-                sac: SacConfig {
-                    actor_hidden: vec![64, 64],
-                    critic_hidden: vec![64, 64],
-                    gamma: 0.99,
-                    tau: 0.01,
-                    lr_actor: 1e-3,
-                    lr_critic: 1e-3,
-                    lr_alpha: 1e-3,
-                    target_entropy_coef: 1.0,
-                    init_log_alpha: -1.0,
-                    reward_scale: 0.1,
-                    batch: 256,
-                    fused: true,
-                    actor_output_scale: 1.0,
-                    actor_init_log_std: None,
-                    policy_delay: 1,
-                    log_std_max: super::dist::LOG_STD_MAX,
-                },
-            },
-        }
+        let (envs, train) = super::presets::preset("pendulum").expect("the pendulum preset");
+        Self { envs, eval_envs: 32, train }
     }
 }
 

@@ -10,10 +10,10 @@ use burn::module::Module;
 use burn::optim::OptimizerRecord;
 use burn::tensor::Device;
 
+use super::config::Losses;
 use super::learner::{Learner, TrainConfig};
 use super::normalizer::RunningNorm;
 use super::replay::Replay;
-use super::sac::Losses;
 use super::translog::npy_bytes;
 use crate::envs::EnvSnapshot;
 
@@ -317,6 +317,7 @@ mod tests {
             replay_capacity: 16,
             normalize: true,
             seed: 0,
+            n_step: 1,
             sac: SacConfig::tiny(),
         }
     }

@@ -25,6 +25,10 @@ pub enum RlError {
         #[source]
         source: std::io::Error,
     },
+    /// A training setting that does not fit the state it meets (the env count of an exact
+    /// checkpoint, a saved replay the n-step returns cannot use).
+    #[error("{0}")]
+    Training(String),
     #[error("reading a tensor back to the host: {0}")]
     TensorRead(#[from] burn::tensor::DataError),
 }

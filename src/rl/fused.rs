@@ -1,4 +1,4 @@
-//! SAC's update on the host with fused operations (`nn::host`): the CPU training path (issue 13).
+//! SAC's update on the host with fused operations (`nn::host`): the CPU training path.
 //!
 //! The same update as `Sac::update`'s plain burn path, term for term (docs/rl.md): target actions
 //! from the actor, twin target critics, the soft Bellman target, the critic loss and AdamW step,
@@ -16,8 +16,8 @@
 use burn::module::ParamId;
 use burn::optim::OptimizerRecord;
 
+use super::config::{Losses, SacConfig};
 use super::dist::LOG_STD_MIN;
-use super::sac::{Losses, SacConfig};
 use crate::nn::host::{AdamState, AdamW, HostMlp, MlpCache, MlpGrads, Threads, exp_f32, polyak};
 
 const HALF_LOG_2PI: f32 = 0.918_938_5;

@@ -13,11 +13,12 @@ use crate::envs::{BatchEnv, StepRows};
 use crate::gpu::GpuContext;
 
 use super::checkpoint;
+use super::config::Losses;
 use super::error::RlError;
 use super::fused::HostBatch;
 use super::learner::{Learner, TrainConfig};
+use super::nstep::NStep;
 use super::replay::Replay;
-use super::sac::Losses;
 use super::train::{
     CheckpointPlan, EpisodeStats, EvalPlan, Phases, Progress, checkpoint_if_due, evaluate_if_due, fault_step,
     inject_fault, log_step, restore_exact,
@@ -137,21 +138,27 @@ impl HostReplay {
         self.len = (self.len + n).min(self.capacity);
     }
 
-    /// `rows` transitions drawn uniformly (with replacement) from the valid rows.
-    pub fn sample(&self, rows: usize, rng: &mut HostRng) -> HostBatch {
+    /// `rows` transitions drawn uniformly (with replacement) from the valid rows, as `ns`'s
+    /// returns.
+    pub fn sample(&self, rows: usize, rng: &mut HostRng, ns: &NStep) -> HostBatch {
         assert!(self.len > 0, "sampling an empty replay");
         let idx: Vec<usize> = (0..rows).map(|_| rng.below(self.len)).collect();
+        self.gather(&idx, ns)
+    }
+
+    /// The transitions in slots `idx`, as `ns`'s returns (`rl::nstep`).
+    pub fn gather(&self, idx: &[usize], ns: &NStep) -> HostBatch {
         let w = Self::widths(self.dims);
         let take = |k: usize| -> Vec<f32> {
             let (f, w) = (&self.fields[k], w[k]);
-            let mut out = Vec::with_capacity(rows * w);
-            for &i in &idx {
+            let mut out = Vec::with_capacity(idx.len() * w);
+            for &i in idx {
                 out.extend_from_slice(&f[i * w..(i + 1) * w]);
             }
             out
         };
-        HostBatch {
-            rows,
+        let mut b = HostBatch {
+            rows: idx.len(),
             obs: take(0),
             privileged: take(1),
             action: take(2),
@@ -159,6 +166,45 @@ impl HostReplay {
             next_obs: take(4),
             next_privileged: take(5),
             terminated: take(6),
+        };
+        if ns.n > 1 {
+            self.extend(&mut b, idx, ns);
+        }
+        b
+    }
+
+    /// `b`'s rows (from slots `idx`) made k-step rows (`rl::nstep`). Step by step over all
+    /// rows (not row by row), so that the rows' scattered reads of the ring overlap.
+    fn extend(&self, b: &mut HostBatch, idx: &[usize], ns: &NStep) {
+        let (o, p, _) = self.dims;
+        let [obs, _, _, reward, next_obs, next_priv, terminated] = &self.fields;
+        let row = |i: usize, w: usize| i * w..(i + 1) * w;
+        let mut last = idx.to_vec();
+        let mut discount = vec![1.0f32; idx.len()];
+        let mut alive: Vec<bool> = idx.iter().map(|&i| terminated[i] == 0.0).collect();
+        let age: Vec<usize> = idx.iter().map(|&i| NStep::age(i, self.pos, self.capacity)).collect();
+        for j in 1..ns.n {
+            for (r, &i) in idx.iter().enumerate() {
+                if !alive[r] {
+                    continue;
+                }
+                let s = (i + j * ns.envs) % self.capacity;
+                if j * ns.envs > age[r] || obs[row(s, o)] != next_obs[row(last[r], o)] {
+                    alive[r] = false;
+                    continue;
+                }
+                discount[r] *= ns.gamma;
+                b.reward[r] += discount[r] * reward[s];
+                last[r] = s;
+                alive[r] = terminated[s] == 0.0;
+            }
+        }
+        for (r, (&i, &l)) in idx.iter().zip(&last).enumerate() {
+            if l != i {
+                b.next_obs[row(r, o)].copy_from_slice(&next_obs[row(l, o)]);
+                b.next_privileged[row(r, p)].copy_from_slice(&next_priv[row(l, p)]);
+                b.terminated[r] = NStep::terminated_column(discount[r], terminated[l]);
+            }
         }
     }
 }
@@ -191,7 +237,8 @@ pub fn train<E: BatchEnv>(
     let dev = learner.sac.device.clone();
     let step_seed = |it: usize| config.seed as u64 + it as u64;
     let mut rng = HostRng::new(step_seed(start));
-    let settings = |w: String| RlError::Run(super::run::RunError::Settings(w));
+    let settings = RlError::Training;
+    let ns = config.n_step(n);
     let (mut stats, mut losses, mut replay) = match exact {
         Some(e) => {
             let (stats, losses, replay) = restore_exact(ctx, env, e, n, o)?;
@@ -202,10 +249,11 @@ pub fn train<E: BatchEnv>(
             (
                 EpisodeStats::new(n),
                 Losses::default(),
-                HostReplay::new(config.replay_capacity.max(n), (o, p, a)),
+                HostReplay::new(ns.capacity(config.replay_capacity), (o, p, a)),
             )
         }
     };
+    ns.check_capacity(replay.capacity, replay.pos).map_err(settings)?;
     let (mut obs, mut privileged) = env.current(ctx)?;
     let mut wm = env.current_wm(ctx)?;
     let fault = fault_step();
@@ -254,7 +302,7 @@ pub fn train<E: BatchEnv>(
             let rows = config.sac.batch;
             let (mut eps_next, mut eps_actor) = (vec![0.0f32; rows * a], vec![0.0f32; rows * a]);
             for _ in 0..config.updates_per_step {
-                let mut b = replay.sample(rows, &mut rng);
+                let mut b = replay.sample(rows, &mut rng, &ns);
                 if learner.normalize {
                     learner.obs_norm.normalize_rows(&mut b.obs);
                     learner.obs_norm.normalize_rows(&mut b.next_obs);
@@ -343,7 +391,7 @@ mod tests {
             assert_eq!(r.fields[3][slot], k as f32 * 10.0 + 0.3);
         }
         let mut rng = HostRng::new(1);
-        let b = r.sample(64, &mut rng);
+        let b = r.sample(64, &mut rng, &NStep { n: 1, envs: 1, gamma: 0.9 });
         for i in 0..64 {
             // Every sampled row is one transition: its fields agree on k.
             let k = (b.obs[2 * i] / 10.0).round();

@@ -21,10 +21,23 @@ pub struct TrainConfig {
     pub replay_capacity: usize,
     pub normalize: bool,
     pub seed: u32,
+    /// Steps per return the replay forms (`rl::nstep`); 1 (the default) trains on one-step
+    /// transitions, as the paper does.
+    #[serde(default = "one_step")]
+    pub n_step: usize,
     pub sac: SacConfig,
 }
 
+fn one_step() -> usize {
+    1
+}
+
 impl TrainConfig {
+    /// How the replay of a run over `envs` envs forms returns (`rl::nstep`).
+    pub fn n_step(&self, envs: usize) -> super::nstep::NStep {
+        super::nstep::NStep { n: self.n_step, envs, gamma: self.sac.gamma as f32 }
+    }
+
     /// Check every setting; the error names the field (`updates_per_step`, `sac.batch`, …).
     pub fn validate(&self) -> Result<(), String> {
         if self.updates_per_step > 1000 {
@@ -35,6 +48,9 @@ impl TrainConfig {
                 "replay_capacity {}: from 1 to 4294967296 transitions",
                 self.replay_capacity
             ));
+        }
+        if !(1..=64).contains(&self.n_step) {
+            return Err(format!("n_step {}: from 1 to 64", self.n_step));
         }
         if self.min_fill > 1 << 40 {
             return Err(format!("min_fill {}: absurdly large", self.min_fill));

@@ -5,12 +5,14 @@
 
 pub mod check;
 pub mod checkpoint;
+pub mod config;
 pub mod dist;
 mod error;
 pub mod fused;
 pub mod host_loop;
 mod learner;
 pub mod normalizer;
+pub mod nstep;
 pub mod overrides;
 pub mod polyak;
 pub mod presets;
@@ -18,7 +20,6 @@ pub mod replay;
 mod run;
 pub mod sac;
 pub mod train;
-pub mod train_probe;
 pub mod translog;
 
 pub use checkpoint::{CheckpointError, CheckpointState};

@@ -1,7 +1,7 @@
 //! Training presets from the paper's table (appendix "Pretraining Details of SAC"), by task.
 
+use super::config::SacConfig;
 use super::learner::TrainConfig;
-use super::sac::SacConfig;
 
 /// (envs, training config) of a preset; names as `--preset` takes them.
 pub fn preset(name: &str) -> Option<(usize, TrainConfig)> {
@@ -23,6 +23,7 @@ pub fn preset(name: &str) -> Option<(usize, TrainConfig)> {
                 replay_capacity: 1_000_000,
                 normalize: true,
                 seed: 0,
+                n_step: 1,
                 sac: SacConfig {
                     actor_hidden: vec![512, 256, 128],
                     critic_hidden: vec![1024, 512, 256],
@@ -52,8 +53,8 @@ pub fn preset(name: &str) -> Option<(usize, TrainConfig)> {
         "t1-joystick-flat" => {
             paper(4096, 16384, 16, 0.982, 0.007, [2.05e-4, 1.37e-4, 6.41e-4], 0.17, -6.05, 32.0)
         }
-        // Not from the paper: the T1LowDim row scaled to a 2-core CPU (issue 13's one-hour
-        // learning curve, docs/PERF.md): 256 envs, 256-256 networks, batch 512, UTD 2, learning
+        // Not from the paper: the T1LowDim row scaled to a 2-core CPU (the first one-hour
+        // learning curve on it, docs/PERF.md): 256 envs, 256-256 networks, batch 512, UTD 2, learning
         // rates 3e-4 (the common SAC default, for the smaller networks), a 4,096-row warm-up,
         // and the actor starting at μ ≈ 0 with σ ≈ 0.15, where the clipped reward is positive.
         "cpu-small" => {
@@ -84,9 +85,14 @@ pub fn preset(name: &str) -> Option<(usize, TrainConfig)> {
         //   (σ ≤ 0.2): with the task's reward clipped at 0, noisier actions earn exactly 0, and
         //   without the bound σ grew within the first hundred updates until every reward was 0
         //   (measured: docs/PERF.md);
-        // - warm-up 4,096 transitions, replay 10⁶, observation normalization: cpu-small's.
+        // - 3-step returns (`rl::nstep`): at 4.1 M env steps from seed 0 the recipe with them
+        //   stood 797 steps with a ‖v_xy‖ error of 0.375 where one-step returns stood 580 with
+        //   0.51 (docs/PERF.md, the ablation table); FastTD3 trains with 3 as well;
+        // - warm-up 4,096 transitions, replay 10⁶ (999,936: whole batched steps, for the n-step
+        //   returns), observation normalization: cpu-small's.
         "cpu-walk" => {
             let (envs, mut t) = preset("cpu-small").expect("cpu-small");
+            t.n_step = 3;
             t.updates_per_step = 4;
             t.sac.policy_delay = 2;
             t.sac.gamma = 0.97;
@@ -94,10 +100,38 @@ pub fn preset(name: &str) -> Option<(usize, TrainConfig)> {
             t.sac.log_std_max = -1.6;
             (envs, t)
         }
-        "pendulum" => {
-            let run = super::check::PendulumRun::default();
-            (run.envs, run.train)
-        }
+        // The learning check of the RL stack (`rl::check`): SAC on the batched pendulum
+        // swing-up, 8 envs × 1,250 steps at 8 updates per step, 64-64 networks.
+        "pendulum" => (
+            8,
+            TrainConfig {
+                iterations: 1250,
+                updates_per_step: 8,
+                min_fill: 512,
+                replay_capacity: 10_000,
+                normalize: false,
+                seed: 1,
+                n_step: 1,
+                sac: SacConfig {
+                    actor_hidden: vec![64, 64],
+                    critic_hidden: vec![64, 64],
+                    gamma: 0.99,
+                    tau: 0.01,
+                    lr_actor: 1e-3,
+                    lr_critic: 1e-3,
+                    lr_alpha: 1e-3,
+                    target_entropy_coef: 1.0,
+                    init_log_alpha: -1.0,
+                    reward_scale: 0.1,
+                    batch: 256,
+                    fused: true,
+                    actor_output_scale: 1.0,
+                    actor_init_log_std: None,
+                    policy_delay: 1,
+                    log_std_max: super::dist::LOG_STD_MAX,
+                },
+            },
+        ),
         _ => return None,
     })
 }

@@ -235,6 +235,46 @@ impl Replay {
     pub fn gather(&self, idx: Tensor<1, Int>) -> Batch {
         self.data.clone().map(|_, f| f.select(0, idx.clone()))
     }
+
+    /// The transitions at `idx` as `ns`'s returns (`rl::nstep`), formed on the device: for each
+    /// later step j < n, the rows j·envs slots on are gathered, and a row takes them where its
+    /// return goes on (not terminated, that step written, the observation it reached is the one
+    /// the later row acts on).
+    pub fn gather_n_step(&self, idx: Tensor<1, Int>, ns: &super::nstep::NStep) -> Batch {
+        let mut b = self.gather(idx.clone());
+        if ns.n <= 1 {
+            return b;
+        }
+        let rows = idx.dims()[0];
+        let (cap, pos) = (self.capacity as i64, self.pos as i64);
+        let age = idx.clone().neg().add_scalar(pos + cap - 1).remainder_scalar(cap).reshape([rows, 1]);
+        let mut alive = b.terminated.clone().equal_elem(0.0);
+        let mut discount = b.reward.zeros_like().add_scalar(1.0);
+        let mut last_terminated = b.terminated.clone();
+        for j in 1..ns.n {
+            let at = idx.clone().add_scalar(j as i64 * ns.envs as i64).remainder_scalar(cap);
+            let pick = |f: &Tensor<2>| f.clone().select(0, at.clone());
+            let same = pick(&self.data.obs).sub(b.next_obs.clone()).abs().sum_dim(1).equal_elem(0.0);
+            let written = age.clone().greater_equal_elem(j as i64 * ns.envs as i64);
+            let on = alive.bool_and(same).bool_and(written);
+            let g = (ns.gamma as f64).powi(j as i32);
+            b.reward = b.reward + pick(&self.data.reward).mul_scalar(g).mask_fill(on.clone().bool_not(), 0.0);
+            let wide = |w: usize| on.clone().expand([rows, w]);
+            b.next_obs = b.next_obs.clone().mask_where(wide(b.next_obs.dims()[1]), pick(&self.data.next_obs));
+            b.next_privileged = b
+                .next_privileged
+                .clone()
+                .mask_where(wide(b.next_privileged.dims()[1]), pick(&self.data.next_privileged));
+            let term = pick(&self.data.terminated);
+            last_terminated = last_terminated.mask_where(on.clone(), term.clone());
+            discount = discount.mask_fill(on.clone(), g);
+            alive = on.bool_and(term.equal_elem(0.0));
+        }
+        // 1 − γ^{k−1} (1 − d): 1 where terminated, 1 − γ^{k−1} otherwise (NStep::terminated_column).
+        let continuing = last_terminated.clone().equal_elem(0.0);
+        b.terminated = last_terminated.ones_like().mask_where(continuing, discount.neg().add_scalar(1.0));
+        b
+    }
 }
 
 #[cfg(test)]

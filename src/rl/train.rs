@@ -10,10 +10,10 @@ use crate::envs::{BatchEnv, host_tensor};
 use crate::gpu::GpuContext;
 
 use super::checkpoint;
+use super::config::Losses;
 use super::error::RlError;
 use super::learner::{Learner, TrainConfig};
 use super::replay::{Batch, Replay};
-use super::sac::Losses;
 use super::translog::TransitionLog;
 
 /// Progress after each batched env step.
@@ -297,10 +297,10 @@ pub(super) fn restore_exact<E: BatchEnv>(
 ) -> Result<(EpisodeStats, Losses, Replay), RlError> {
     env.restore(ctx, &e.env)?;
     if e.ep_return.len() != n || e.replay.data.obs.dims()[1] != obs {
-        return Err(RlError::Run(super::run::RunError::Settings(format!(
+        return Err(RlError::Training(format!(
             "the checkpoint's exact state is for {} envs, the run has {n}",
             e.ep_return.len()
-        ))));
+        )));
     }
     let stats = EpisodeStats { ep_return: e.ep_return, finished: e.finished.into_iter().collect() };
     Ok((stats, e.losses, e.replay))
@@ -387,6 +387,7 @@ pub fn train<E: BatchEnv>(
     // each checkpoint).
     let step_seed = |it: usize| config.seed as u64 + it as u64;
     dev.seed(step_seed(start));
+    let ns = config.n_step(n);
     let (mut stats, mut losses, mut replay) = match exact {
         // Exactly where the checkpoint was: the envs mid-episode, the replay, the statistics.
         Some(e) => restore_exact(ctx, env, e, n, o)?,
@@ -395,10 +396,11 @@ pub fn train<E: BatchEnv>(
             (
                 EpisodeStats::new(n),
                 Losses::default(),
-                Replay::new(config.replay_capacity.max(n), (o, p, a), &dev),
+                Replay::new(ns.capacity(config.replay_capacity), (o, p, a), &dev),
             )
         }
     };
+    ns.check_capacity(replay.capacity, replay.pos).map_err(RlError::Training)?;
     // Rows stay on the training device (on the simulator's wgpu device they never cross to the
     // host); only the reward and done flags are read back, for the episode statistics.
     let (mut obs, mut privileged, mut wm) = env.current_tensors(ctx, &dev)?;
@@ -454,7 +456,7 @@ pub fn train<E: BatchEnv>(
         wm = r.wm_state;
         if replay.len >= config.min_fill {
             for _ in 0..config.updates_per_step {
-                let f = replay.gather(replay.sample_indices(config.sac.batch, &dev));
+                let f = replay.gather_n_step(replay.sample_indices(config.sac.batch, &dev), &ns);
                 losses = learner.sac.update(Batch {
                     obs: learner.norm_obs(f.obs),
                     privileged: learner.norm_priv(f.privileged),

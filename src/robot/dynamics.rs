@@ -1,10 +1,10 @@
 //! CPU f64 reference dynamics: forward kinematics, CRBA, RNEA, forward dynamics, contact-point
 //! Jacobians, energy and centroidal momentum. The oracle for every GPU kernel.
 //!
-//! Coordinates (DESIGN.md): `q = [p_world (3), quat wxyz (4), q_j]`, `v = [v_world (3), ω_body (3),
-//! q̇_j]` for a floating base. Body velocities are spatial motion vectors `[ω; v]` in body
-//! coordinates (see `spatial.rs`). Generalized forces of the base are a world-frame force and a
-//! body-frame torque about the base origin, as MuJoCo's free joint.
+//! Coordinates (docs/conventions.md): `q = [p_world (3), quat wxyz (4), q_j]`,
+//! `v = [v_world (3), ω_body (3), q̇_j]` for a floating base. Body velocities are spatial motion
+//! vectors `[ω; v]` in body coordinates (see `spatial.rs`). Generalized forces of the base are a
+//! world-frame force and a body-frame torque about the base origin, as MuJoCo's free joint.
 
 use glam::{DMat3, DVec3};
 

@@ -213,7 +213,7 @@ pub fn axis_angle(axis: DVec3, angle: f64) -> DMat3 {
     DMat3::from_axis_angle(axis, angle)
 }
 
-/// glam quaternion from the `[w, x, y, z]` storage order of DESIGN.md.
+/// glam quaternion from the `[w, x, y, z]` storage order (docs/conventions.md, "Quaternions").
 pub fn quat_from_wxyz(q: [f64; 4]) -> DQuat {
     DQuat::from_xyzw(q[1], q[2], q[3], q[0])
 }

@@ -1,9 +1,9 @@
 //! The world-model state codec: a task's normalized world-model row (`envs::layout`, the
 //! `WorldModel` layout) to the simulator's generalized state `(q, v)` (docs/conventions.md free
-//! joint) and back, with the gait clock advanced analytically and the command, frequency and
-//! last action carried (TASKS_REFERENCE.md §4 items 2, 3, 5). Data-driven: the offsets and
-//! bounds come from the layout table, the joint indices and the IMU offset from the robot, so a
-//! G1 or T1-23 world-model layout is a table, not new code.
+//! joint) and back, with the gait clock advanced analytically and the command, frequency and last
+//! action carried (docs/wm.md, "State codec"). Data-driven: the offsets and bounds come from the
+//! layout table, the joint indices and the IMU offset from the robot, so a G1 or T1-23 world-model
+//! layout is a table, not new code.
 
 use glam::DVec3;
 
@@ -205,10 +205,10 @@ impl WmCodec {
         };
     }
 
-    /// `(q, v)` and the carried values of a normalized world-model row (§4 item 3): base x, y
-    /// from `base_xy`, height, the normalized quaternion, joints; the base's world linear
-    /// velocity from the IMU velocimeter (`v_base = R (v_imu − ω × r_imu)`, exact for an IMU
-    /// off the base origin), ω_body from the gyro, joint velocities.
+    /// `(q, v)` and the carried values of a normalized world-model row (docs/wm.md, "State codec"):
+    /// base x, y from `base_xy`, height, the normalized quaternion, joints; the base's world linear
+    /// velocity from the IMU velocimeter (`v_base = R (v_imu − ω × r_imu)`, exact for an IMU off
+    /// the base origin), ω_body from the gyro, joint velocities.
     pub fn decode(&self, row: &[f64]) -> WmState {
         assert_eq!(row.len(), self.dim(), "world-model row length");
         let a = &self.at;
@@ -245,8 +245,9 @@ impl WmCodec {
         WmState { q, v, carried }
     }
 
-    /// The normalized row of `(q, v)` with `carried` (§4 item 5): gravity and sensors from the
-    /// state, the clock features from `carried.phase`, command, frequency and action copied.
+    /// The normalized row of `(q, v)` with `carried` (docs/wm.md, "State codec"): gravity and
+    /// sensors from the state, the clock features from `carried.phase`, command, frequency and
+    /// action copied.
     pub fn encode(&self, s: &WmState) -> Vec<f64> {
         let a = &self.at;
         let mut row = vec![0.0; self.dim()];
@@ -283,8 +284,8 @@ impl WmCodec {
     }
 
     /// The carried values one control step later: the clock advanced analytically,
-    /// `p' = fmod(p + f·ctrl_dt, 1)` (§4 item 2), the command and frequency kept, `action` the
-    /// action executed in the step.
+    /// `p' = fmod(p + f·ctrl_dt, 1)` (docs/wm.md, "State codec"), the command and frequency kept,
+    /// `action` the action executed in the step.
     pub fn advance(&self, c: &Carried, action: &[f64]) -> Carried {
         Carried {
             command: c.command,

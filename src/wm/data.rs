@@ -1,9 +1,9 @@
 //! Transition logs (`lift pretrain --log-transitions`, `rl::translog`) as world-model training
-//! data: one or many log directories, checked against the task and sizes the model expects,
-//! read chunk by chunk (a chunk is 65,536 transitions of `.npy` files), and cut into H-step
-//! windows of one env's consecutive transitions with the loss mask of TASKS_REFERENCE.md §4
-//! item 10 (the transition that ended an episode and every later one are masked). Rows with a
-//! non-finite value are never trained on: they end a window like a done flag and are counted.
+//! data: one or many log directories, checked against the task and sizes the model expects, read
+//! chunk by chunk (a chunk is 65,536 transitions of `.npy` files), and cut into H-step windows of
+//! one env's consecutive transitions with the loss mask of the released training code (the
+//! transition that ended an episode and every later one are masked). Rows with a non-finite value
+//! are never trained on: they end a window like a done flag and are counted.
 
 use std::path::{Path, PathBuf};
 

@@ -10,7 +10,7 @@ use super::data::{Field, Transitions};
 use super::model::WorldModel;
 use super::{WmCodec, WmError};
 
-/// The feature groups of the evaluation, by world-model layout field.
+/// The feature groups of `lift wm eval`'s errors, by world-model layout field.
 pub const GROUPS: [(&str, &str); 7] = [
     ("gravity", "ACTOR_GRAVITY"),
     ("angular_velocity", "ACTOR_GYRO"),

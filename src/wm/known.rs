@@ -6,8 +6,8 @@
 
 use burn::tensor::Tensor;
 
+use super::WmDims;
 use super::WmError;
-use super::model::WmDims;
 use super::op::{StepSpec, physics_step};
 use super::pendulum::PendulumKnown;
 

@@ -1,8 +1,7 @@
-//! The world model (LIFT stage 2, TASKS_REFERENCE.md §4): the codec between a task's
-//! world-model state row and the simulator's generalized state, and the known physics (f64
-//! reference) that the residual network's generalized forces complete (docs/wm.md).
+//! The world model (LIFT stage 2): the codec between a task's world-model state row and the
+//! simulator's generalized state, and the known physics (f64 reference) that the residual network's
+//! generalized forces complete (docs/wm.md).
 
-pub mod bench;
 pub mod checkpoint;
 mod codec;
 pub mod data;
@@ -21,6 +20,16 @@ pub use known::KnownModel;
 pub use op::{StepSpec, physics_step};
 pub use physics::{Held, KnownPhysics, KnownStep, PdLaw, Recompute, StepGrads, quat_integrate_vjp};
 pub use step::{RowGrads, RowStep};
+
+/// Sizes of the world model's tensors (state row, action, generalized forces): here, below the
+/// model (`model`), the known physics (`known`) and the pendulum's, which all name them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct WmDims {
+    pub state: usize,
+    pub action: usize,
+    /// Generalized forces (the robot's nv; physics model).
+    pub force: usize,
+}
 
 /// Errors of the world model; messages name the task, robot, file or field.
 #[derive(Debug, thiserror::Error)]

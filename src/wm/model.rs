@@ -1,4 +1,4 @@
-//! The world-model networks and their loss (TASKS_REFERENCE.md §4 items 1, 9, 10): the
+//! The world-model networks and their loss (docs/wm.md, "Networks and loss"): the
 //! physics-informed model (one MLP predicting the residual generalized force `f̂` and a
 //! log-variance per state entry; the next state is the known-physics step `wm::op`) and the
 //! MBPO-style black-box ensemble (members predicting the state delta and its log-variance; the
@@ -11,6 +11,7 @@ use burn::tensor::{Device, Tensor, TensorData};
 
 use crate::nn::Mlp;
 
+pub use super::WmDims;
 use super::WmError;
 use super::known::KnownModel;
 
@@ -35,8 +36,8 @@ impl std::str::FromStr for ModelKind {
     }
 }
 
-/// Every number of the world model and its training; defaults are the paper's (§4 items 1,
-/// 9, 10) and, for the ensemble, MBPO's.
+/// Every number of the world model and its training; defaults are the paper's and its released
+/// code's (docs/wm.md, "Networks and loss" and "Training") and, for the ensemble, MBPO's.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct WmConfig {
@@ -146,7 +147,7 @@ impl WmConfig {
     }
 }
 
-/// The affine statistics fitted at every training call (§4 item 10): the z-score of the
+/// The affine statistics fitted at every training call (docs/wm.md, "Training"): the z-score of the
 /// network input `[state, action]`, and the scale of its mean output (the residual force for the
 /// physics model, the state delta for the ensemble): `output = mean + std ⊙ net`.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -161,15 +162,6 @@ pub struct Scaling {
 #[derive(Module, Debug)]
 pub struct WmNet {
     pub members: Vec<Mlp>,
-}
-
-/// Sizes of the model's tensors.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub struct WmDims {
-    pub state: usize,
-    pub action: usize,
-    /// Generalized forces (the robot's nv; physics model).
-    pub force: usize,
 }
 
 /// A world model: networks, statistics, the known-physics step (physics model) and the elites.
@@ -371,8 +363,8 @@ impl WorldModel {
         Ok(Prediction { mean: a.mean.div_scalar(k), logvar: a.logvar.div_scalar(k) })
     }
 
-    /// The H-step loss of every member on `batch` (§4 item 10): each member feeds its own
-    /// predicted mean back in with the logged actions, gradients through all H steps;
+    /// The H-step loss of every member on `batch` (docs/wm.md, "Networks and loss"): each member
+    /// feeds its own predicted mean back in with the logged actions, gradients through all H steps;
     /// `mean(e^{−ℓ} err²) + mean(m ℓ)` per step, averaged over the steps, plus ½λΣW² per layer.
     pub fn loss(&self, batch: &WindowBatch) -> Result<BatchLoss, WmError> {
         let h = batch.actions.len();

@@ -45,6 +45,29 @@ impl StepSpec {
         let gpu = WmGpu::new(ctx, &step).map_err(|e| WmError::Config(format!("world-model kernels: {e}")))?;
         Ok(Self(step, Some(Arc::new(gpu))))
     }
+
+    /// The one place the physics step is chosen for a training backend: the burn device and the
+    /// step on it (the device kernels compiled on `ctx` for wgpu, the host step for flex). The
+    /// operation has no ndarray implementation: an error naming the backend.
+    pub fn for_backend(
+        step: Arc<RowStep>,
+        ctx: &crate::gpu::GpuContext,
+        backend: crate::gpu::TrainBackend,
+    ) -> Result<(burn::tensor::Device, Self), WmError> {
+        use crate::gpu::TrainBackend as B;
+        match backend {
+            B::Flex => Ok((burn::tensor::Device::flex(), Self::cpu(step))),
+            B::Wgpu => {
+                let dev = ctx
+                    .burn_device()
+                    .map_err(|e| WmError::Config(format!("the wgpu training device: {e}")))?;
+                Ok((dev, Self::with_gpu(step, ctx)?))
+            }
+            B::Ndarray => Err(WmError::Config(
+                "the world model's physics step runs on flex or wgpu, not ndarray".into(),
+            )),
+        }
+    }
 }
 
 /// The world model's device operations.

@@ -32,8 +32,8 @@ impl PendulumKnown {
     pub const STATE: usize = 3;
 
     /// The world model's sizes: the state (cos θ, sin θ, θ̇), one action, one force.
-    pub fn dims() -> super::model::WmDims {
-        super::model::WmDims { state: Self::STATE, action: 1, force: 1 }
+    pub fn dims() -> super::WmDims {
+        super::WmDims { state: Self::STATE, action: 1, force: 1 }
     }
 
     /// The known physics of `model` (a fixed-base robot with one revolute joint) under the env

@@ -1,10 +1,10 @@
-//! The world model's known physics, the f64 reference (TASKS_REFERENCE.md §4 item 4): given
-//! `(q, v)`, an action and a predicted generalized force `f̂` per dof, the control step's
+//! The world model's known physics, the f64 reference (docs/wm.md, "Known physics, f64 reference"):
+//! given `(q, v)`, an action and a predicted generalized force `f̂` per dof, the control step's
 //! substeps of unconstrained rigid-body dynamics with the PD actuation:
-//! `q̈_k = M⁻¹ (τ_k + f̂ − b)`, `v_{k+1} = v_k + h q̈_k`, `q_{k+1} = q_k ⊕ h v_{k+1}`, with `M`
-//! the mass matrix with armature and `b = C(q, v) + G(q)` the bias forces. Everything the
-//! simulator adds beyond this (contacts, joint limits, damping, friction loss) is the residual
-//! `f̂` (`sim` reports it per substep; docs/wm.md).
+//! `q̈_k = M⁻¹ (τ_k + f̂ − b)`, `v_{k+1} = v_k + h q̈_k`, `q_{k+1} = q_k ⊕ h v_{k+1}`, with `M` the
+//! mass matrix with armature and `b = C(q, v) + G(q)` the bias forces. Everything the simulator
+//! adds beyond this (contacts, joint limits, damping, friction loss) is the residual `f̂` (`sim`
+//! reports it per substep; docs/wm.md).
 //!
 //! Two modes: LIFT's `OncePerStep` evaluates `M` and `b` once at the input state and holds them
 //! and `f̂` over the substeps; `EverySubstep` recomputes them at every substep and takes one `f̂`
@@ -18,9 +18,9 @@ use crate::robot::{JointKind, RobotModel};
 use super::WmError;
 
 /// The PD actuation of the known physics: `τ = clip(kp (q* − q) − kd q̇, ±τ_max)` with
-/// `q* = q0 + scale · clip(a, −1, 1)`, optionally clipped to the joint range first (the Brax
-/// finetune env of §2 (B); the source simulator does not), and optionally clipped again to a
-/// motor range (Brax's `to_tau`).
+/// `q* = q0 + scale · clip(a, −1, 1)`, optionally clipped to the joint range first (LIFT's Brax
+/// finetune env, the `t1-sim-to-sim` target of docs/finetune.md; the source simulator does
+/// not), and optionally clipped again to a motor range (Brax's `to_tau`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct PdLaw {
     pub default_q: Vec<f64>,
@@ -79,7 +79,7 @@ impl PdLaw {
 /// When the mass matrix and the bias forces are evaluated.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Recompute {
-    /// Once at the input state, held with `f̂` over the substeps (LIFT, §4 item 4).
+    /// Once at the input state, held with `f̂` over the substeps (LIFT's released code).
     OncePerStep,
     /// At every substep, with one `f̂` per substep (the check against the simulator).
     EverySubstep,

@@ -1,8 +1,8 @@
 //! The world model's physics step on normalized rows, the f64 reference of the device operation
-//! (`wm::op`): `s_{t+1} = encode(Φ(decode(s_t), a_t, f̂))` with LIFT's once-per-step known
-//! physics (TASKS_REFERENCE.md §4 items 2–5), and its vector–Jacobian product with respect to
-//! the row, the action and `f̂` through the codec, the PD law and the integration (`M` and `b`
-//! held constant, as in `KnownPhysics::step_vjp`; docs/wm.md).
+//! (`wm::op`): `s_{t+1} = encode(Φ(decode(s_t), a_t, f̂))` with LIFT's once-per-step known physics
+//! (docs/wm.md, "The row step"), and its vector–Jacobian product with respect to the row, the
+//! action and `f̂` through the codec, the PD law and the integration (`M` and `b` held constant, as
+//! in `KnownPhysics::step_vjp`; docs/wm.md).
 
 use glam::DVec3;
 

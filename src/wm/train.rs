@@ -1,4 +1,4 @@
-//! Training a world model from transition logs (TASKS_REFERENCE.md §4 item 10): the statistics
+//! Training a world model from transition logs (docs/wm.md, "Training"): the statistics
 //! fitted on the data at every call, a held-out split per chunk, H-step minibatches of one
 //! env's consecutive transitions, Adam, and early stopping on the held-out MSE with each
 //! member's best parameters restored (the ensemble's elites are the best members). The data
@@ -173,10 +173,10 @@ impl Moments {
     }
 }
 
-/// Fit the statistics of §4 item 10 on the training rows of `data` (finite rows only): the
-/// z-score of `[state, action]` (std + eps) and the scale of the mean output: the state delta
-/// for the ensemble, an inverse-dynamics estimate of the residual force on up to `scale_rows`
-/// rows for the physics model.
+/// Fit the statistics (docs/wm.md, "Training") on the training rows of `data` (finite rows only):
+/// the z-score of `[state, action]` (std + eps) and the scale of the mean output: the state delta
+/// for the ensemble, an inverse-dynamics estimate of the residual force on up to `scale_rows` rows
+/// for the physics model.
 pub fn fit_scaling(
     data: &WmData,
     config: &WmConfig,

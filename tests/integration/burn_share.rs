@@ -3,8 +3,8 @@
 
 use burn::tensor::{Tensor, TensorData};
 use glam::DVec3;
-use lift::bench::sample_quats;
 use lift::gpu::with_tensor_buffer;
+use lift::qa::bench::sample_quats;
 use lift::robot::spatial::quat_integrate_body;
 use lift::sim::kernels::IntegrateQuat;
 

@@ -1,7 +1,7 @@
-//! Input validation and resource limits (issue 15, item 4): every numeric flag refuses 0 (where
-//! 0 means nothing), negative, non-numeric and absurd values with one line naming the flag,
-//! before any adapter work; an impossible replay is refused before the run directory exists,
-//! with the number that fits; invalid SAC settings in an override file name the file and field.
+//! Input validation and resource limits (docs/reliability.md): every numeric flag refuses 0 (where
+//! 0 means nothing), negative, non-numeric and absurd values with one line naming the flag, before
+//! any adapter work; an impossible replay is refused before the run directory exists, with the
+//! number that fits; invalid SAC settings in an override file name the file and field.
 
 use crate::support::{lift, run, scratch};
 

@@ -130,10 +130,10 @@ fn a_bad_override_file_is_an_error_naming_file_and_key() {
     assert!(err.contains("missing") && err.contains("state.json"), "{err}");
 }
 
-/// Issue 15 item 6: a run's config.json records everything needed to rerun it (task and
-/// simulator settings, preset, the override file's path and text, envs, steps, seed, adapter,
-/// backend, version, source revision), and `lift pretrain --from-config` reruns it: the same
-/// settings, and on the same adapter the same learning curve.
+/// The reproducibility record (docs/reliability.md): a run's config.json records everything needed
+/// to rerun it (task and simulator settings, preset, the override file's path and text, envs,
+/// steps, seed, adapter, backend, version, source revision), and `lift pretrain --from-config`
+/// reruns it: the same settings, and on the same adapter the same learning curve.
 #[test]
 fn a_recorded_run_reruns_from_its_config_json() {
     crate::support::ctx().expect("adapter");
@@ -215,10 +215,10 @@ fn a_recorded_run_reruns_from_its_config_json() {
     assert!(!ok && err.contains("nope.json"), "{err}");
 }
 
-/// Item 2 of issue 15: with `--checkpoint-replay`, a run stopped at a checkpoint and resumed is
-/// bitwise the uninterrupted run on the same adapter (every metrics record but the wall-clock,
-/// the final evaluation), on the pendulum and on a simulated humanoid task; without it, the
-/// resumed run refills its replay from fresh episodes and differs (the comparison can tell).
+/// Exact resume (docs/reliability.md): with `--checkpoint-replay`, a run stopped at a checkpoint
+/// and resumed is bitwise the uninterrupted run on the same adapter (every metrics record but the
+/// wall-clock, the final evaluation), on the pendulum and on a simulated humanoid task; without it,
+/// the resumed run refills its replay from fresh episodes and differs (the comparison can tell).
 #[test]
 fn a_run_resumed_with_its_replay_is_bitwise_the_uninterrupted_run() {
     if crate::gpu!().is_none() {

@@ -5,7 +5,7 @@
 
 use std::collections::BTreeMap;
 
-use lift::envs::joystick_include::task_include;
+use lift::envs::joystick::include::task_include;
 use lift::envs::layout::{layouts, markdown_for};
 use lift::envs::{TaskConfig, VecEnv};
 use lift::robot::RobotModel;

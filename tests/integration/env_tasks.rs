@@ -617,13 +617,13 @@ fn pd_targets_are_clipped_to_the_joint_range_when_asked() {
     assert!(clipped_any, "no target left the joint range: the check clipped nothing");
 }
 
-/// The numeric soak (issue 15 item 5, `lift bench soak`): under random, saturated and
-/// alternating actions nothing non-finite reaches a stored row and episodes end and restart;
-/// with a speed bound the guard must trip (0.05 m/s or rad/s: any motion), the flagged
+/// The numeric soak (docs/reliability.md, "Numeric soak"; `lift bench soak`): under random,
+/// saturated and alternating actions nothing non-finite reaches a stored row and episodes end and
+/// restart; with a speed bound the guard must trip (0.05 m/s or rad/s: any motion), the flagged
 /// env-steps are counted and the frozen envs' rows stay finite.
 #[test]
 fn the_soak_finds_no_nonfinite_rows_and_counts_what_the_guard_flags() {
-    use lift::envs::soak::{SoakActions, soak};
+    use lift::qa::soak::{SoakActions, soak};
     let Some(ctx) = crate::gpu!() else { return };
     let config = TaskConfig::preset("t1-lowdim-joystick").unwrap();
     let sim = VecEnv::default_sim(&config);

@@ -1,7 +1,7 @@
-//! `lift finetune` through the binary on the pendulum (issue 12, must-show 4): a pretraining
-//! run and a world model from its log, finetuning with metrics and a checkpoint per epoch, a
-//! killed run resumed from its last epoch with every env transition kept, and bad inputs
-//! refused with one line naming the culprit.
+//! `lift finetune` through the binary on the pendulum (docs/finetune.md, "CLI"): a pretraining run
+//! and a world model from its log, finetuning with metrics and a checkpoint per epoch, a killed run
+//! resumed from its last epoch with every env transition kept, and bad inputs refused with one line
+//! naming the culprit.
 
 use std::path::Path;
 
@@ -309,7 +309,7 @@ fn finetune_through_the_bridge_with_a_process_playing_the_robot() {
     assert!(!ok && err.contains("batch_000000/batch.json") && err.contains("not a batch record"), "{err}");
 }
 
-/// T1 end to end through the binary (issue 12 must-show 3, CI-sized): a short
+/// T1 end to end through the binary (CI-sized; docs/finetune.md, "Shown on T1"): a short
 /// `t1-lowdim-sim-finetune` pretraining run with its transition log, a world model trained on
 /// the log, then `lift finetune` in the shipped sim-to-sim target at `--speed 0.6`: metrics per
 /// epoch with imagined rows judged by the target task's kernel, the forward speed of the

@@ -1,5 +1,6 @@
-//! Finetuning on the pendulum (issue 12, must-shows 1 and 2 on the CI-sized system): the
-//! pretrained Pendulum-v1 policy and world model finetuned in a heavier, longer, damped rod.
+//! Finetuning on the pendulum (docs/finetune.md: the learning check and the rollouts, on the
+//! CI-sized system): the pretrained Pendulum-v1 policy and world model finetuned in a heavier,
+//! longer, damped rod.
 
 use burn::tensor::{Device, Tensor, TensorData};
 use lift::envs::pendulum::{PendulumEnv, PendulumPhysics};

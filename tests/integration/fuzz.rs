@@ -1,8 +1,8 @@
-//! The parser fuzzer in its CI form (issue 15, item 3): `lift bench fuzz` runs every target for
-//! a fixed number of seeded executions (the seeds first, then mutants) in the binary that
-//! counts allocations; no target may produce a finding, every seed must be accepted (the
-//! targets are wired to real parsers) and most mutants rejected. The long runs and their
-//! counts are in docs/reliability.md.
+//! The parser fuzzer in its CI form (docs/reliability.md, "Fuzzing"): `lift bench fuzz` runs every
+//! target for a fixed number of seeded executions (the seeds first, then mutants) in the binary
+//! that counts allocations; no target may produce a finding, every seed must be accepted (the
+//! targets are wired to real parsers) and most mutants rejected. The long runs and their counts are
+//! in docs/reliability.md.
 
 use crate::support::{run, scratch};
 

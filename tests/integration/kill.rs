@@ -1,11 +1,11 @@
-//! The kill test (issue 15, item 1): `lift pretrain` (with a transition log and frequent
-//! checkpoints), `lift wm train` and `lift finetune` are killed with SIGKILL at seeded random
-//! moments and resumed each time; after every kill the run directory must be consistent:
-//! the checkpoint loads, the transition log's manifest matches complete, finite chunks whose
-//! row count only grows and never falls behind the checkpoint, `metrics.jsonl` has no torn
-//! line but possibly the last, and its records run 0, 1, … without a gap; after the resume
-//! that follows, the counters continue from the checkpoint. CI runs a short form (3 kills per
-//! command); `scripts/kill_test.sh` runs the long form (`LIFT_KILLS=20`, `LIFT_KILL_SEED`).
+//! The kill test (docs/reliability.md, "Kill test"): `lift pretrain` (with a transition log and
+//! frequent checkpoints), `lift wm train` and `lift finetune` are killed with SIGKILL at seeded
+//! random moments and resumed each time; after every kill the run directory must be consistent: the
+//! checkpoint loads, the transition log's manifest matches complete, finite chunks whose row count
+//! only grows and never falls behind the checkpoint, `metrics.jsonl` has no torn line but possibly
+//! the last, and its records run 0, 1, … without a gap; after the resume that follows, the counters
+//! continue from the checkpoint. CI runs a short form (3 kills per command); `scripts/kill_test.sh`
+//! runs the long form (`LIFT_KILLS=20`, `LIFT_KILL_SEED`).
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -446,9 +446,10 @@ fn finetune_killed_at_random_moments_resumes_without_losing_its_env_data() {
     assert_eq!(m[epochs - 1]["env_steps"].as_u64(), Some(st.pushed as u64));
 }
 
-/// Item 4: a device lost mid-run (wgpu's `Device::destroy`, injected after 25 batched steps
-/// by `LIFT_FAULT_LOSE_DEVICE_AFTER`) ends the run through its error path with one line; the
-/// checkpoint before it loads, the metrics are whole, and `--resume` finishes the run.
+/// Device loss (docs/reliability.md, "Input validation and resource limits"): a device lost mid-run
+/// (wgpu's `Device::destroy`, injected after 25 batched steps by `LIFT_FAULT_LOSE_DEVICE_AFTER`)
+/// ends the run through its error path with one line; the checkpoint before it loads, the metrics
+/// are whole, and `--resume` finishes the run.
 #[test]
 fn a_lost_device_ends_the_run_with_one_line_and_the_checkpoint_intact() {
     if crate::gpu!().is_none() {

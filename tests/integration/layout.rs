@@ -46,7 +46,7 @@ fn generated_task_include(task: &str) -> (String, String) {
     let set = lift::envs::joystick::frames(&model, &config).unwrap();
     let topology = lift::sim::codegen::Topology::of(&model);
     let sizes = lift::sim::ModelSizes::of(&model).wgsl();
-    (lift::envs::joystick_include::task_include(&topology, &config, &set, model.nu()).unwrap(), sizes)
+    (lift::envs::joystick::include::task_include(&topology, &config, &set, model.nu()).unwrap(), sizes)
 }
 
 /// The joystick kernel is validated once per variant (each includes its own observation and

@@ -14,6 +14,7 @@ mod ft_pendulum;
 mod fuzz;
 mod gpu_check;
 mod kill;
+mod layering;
 mod layout;
 mod quat_kernel;
 mod rl_learning;

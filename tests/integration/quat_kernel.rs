@@ -1,7 +1,7 @@
 //! The quaternion-integration smoke kernel against the CPU f64 reference.
 
 use glam::DVec3;
-use lift::bench::sample_quats;
+use lift::qa::bench::sample_quats;
 use lift::robot::spatial::quat_integrate_body;
 use lift::sim::kernels::IntegrateQuat;
 

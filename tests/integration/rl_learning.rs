@@ -87,19 +87,26 @@ fn zero_policy_length(
 /// (the initial weights come from burn's seeded generator, which tests running beside it would
 /// draw from), then its final deterministic evaluation (64 envs, seed 1000) against the zero
 /// policy on the same 64 episodes. A learner that does not learn stays near the zero policy (the
-/// recipe starts at μ ≈ 0, the default pose). Measured (seed 0, this recipe): 59 steps at 450 k
-/// env steps (the zero policy: about 55), 339 at 1.02 M on 256 envs (docs/PERF.md, "A walking
-/// T1 on this CPU"): learning takes off between the two, so the check runs 1.02 M env steps
-/// (about 5 minutes on two cores) and asks for 3× the zero policy.
+/// recipe starts at μ ≈ 0, the default pose). The check trains the recipe with one-step returns
+/// (`n_step = 1` from a config file), whose early curve takes off sooner: measured (seed 0) 59
+/// steps at 450 k env steps (the zero policy: about 55), 339 at 1.02 M on 256 envs, where the
+/// recipe's 3-step returns stand 209 at 1.02 M and overtake it from 3 M on (docs/PERF.md, "A
+/// walking T1 on this CPU"); so the check runs 1.02 M env steps (about 5 minutes on two cores)
+/// and asks for 3× the zero policy. The n-step returns themselves are checked against returns
+/// worked out by hand (`rl::nstep`'s unit test).
 #[test]
 fn sac_humanoid_stands_clearly_longer_than_the_zero_policy_after_a_short_run() {
     const STEPS: usize = 1_024_000;
     const MARGIN: f64 = 3.0;
     let Some(ctx) = crate::gpu!() else { return };
     let dir = crate::support::scratch("rl_learning", "humanoid");
+    let one_step = dir.join("one_step.toml");
+    std::fs::write(&one_step, "[train]\nn_step = 1\n").unwrap();
     let out = crate::support::run_ok(
         crate::support::lift()
             .args(["pretrain", "--task", "t1-lowdim-joystick", "--preset", "cpu-walk", "--seed", "0"])
+            .arg("--config")
+            .arg(&one_step)
             .args(["--steps", &STEPS.to_string(), "--eval-every", "0", "--eval-envs", "64"])
             .args(["--checkpoint-every", "0", "--no-tensorboard", "--backend", "flex", "--out"])
             .arg(dir.join("run")),

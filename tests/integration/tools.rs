@@ -430,3 +430,38 @@ fn lift_render_writes_gif_and_png_frames_and_refuses_bad_output_in_one_line() {
     assert!(!ok && err.contains("ffmpeg is not installed") && err.trim().lines().count() == 1, "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The walking policy shipped in `assets/policies/` (the `cpu-walk` recipe's seed-0 run at 61.5
+/// minutes, docs/PERF.md "A walking T1 on this CPU") still walks on this engine, exports, and
+/// ONNX Runtime agrees with it: a regression check of the simulator, the task and the policy
+/// path against a policy known to walk. Its 64 deterministic episodes (seed 1000) at a fixed
+/// 1.0 m/s command measured 943.5 steps and 0.820 m/s here (256 episodes: 947.7 and 0.824,
+/// `eval-1.0.json`); a policy that no longer walks falls within a few hundred steps, so the check
+/// asks for ≥ 850 steps at 0.7–1.2 m/s, a margin for another machine's rounding of the same
+/// chaotic rollouts.
+#[test]
+fn the_shipped_walking_policy_walks_at_the_commanded_speed_and_exports() {
+    crate::support::ctx().expect("adapter");
+    let shipped =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/policies/t1-lowdim-joystick-cpu-walk-s0");
+    assert!(shipped.join("checkpoint").is_dir(), "{}: no shipped checkpoint", shipped.display());
+    let out = run_ok(
+        lift()
+            .args(["eval", "--envs", "64", "--seed", "1000", "--speed", "1.0", "--backend", "flex", "--run"])
+            .arg(&shipped),
+    );
+    let r = &last_json(&out)["eval"];
+    let (length, speed) = (r["mean_length"].as_f64().unwrap(), r["mean_forward_speed"].as_f64().unwrap());
+    assert!(
+        length >= 900.0 && (0.8..=1.2).contains(&speed),
+        "length {length}, forward speed {speed} m/s: {r}"
+    );
+    let dir = scratch("shipped");
+    let onnx = dir.join("walk.onnx");
+    run_ok(lift().args(["export", "--json", "--run"]).arg(&shipped).arg("--out").arg(&onnx));
+    let cases_path = dir.join("cases.json");
+    std::fs::write(&cases_path, cases(&shipped, 32, 5).to_string()).unwrap();
+    let ort = check("check_onnx.py", &[onnx.as_os_str(), cases_path.as_os_str()]);
+    assert!(ort["max_abs_diff"].as_f64().unwrap() <= 1e-5, "{ort}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

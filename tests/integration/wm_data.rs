@@ -1,7 +1,7 @@
-//! Transition logs as world-model data: a log written by `rl::translog` reads back exactly,
-//! windows follow one env's consecutive transitions with the §4 mask, non-finite rows are
-//! skipped and counted, and a mangled log (wrong task, wrong sizes, missing field, truncated
-//! chunk) is an error naming the file and the field.
+//! Transition logs as world-model data: a log written by `rl::translog` reads back exactly, windows
+//! follow one env's consecutive transitions with the loss mask (docs/wm.md, "Training data"),
+//! non-finite rows are skipped and counted, and a mangled log (wrong task, wrong sizes, missing
+//! field, truncated chunk) is an error naming the file and the field.
 
 use std::path::Path;
 

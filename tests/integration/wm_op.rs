@@ -1,7 +1,7 @@
-//! The world model's physics step as a burn operation (issue 11, must-show 2, CPU backend):
-//! the row step's VJP (codec, PD law with its clipping masks, integration; M and b held) against
-//! central differences of the f64 reference, and the flex operation's forward and backward
-//! against the f64 reference, with gradients through burn's autodiff.
+//! The world model's physics step as a burn operation (docs/wm.md, "Shown"; CPU backend): the row
+//! step's VJP (codec, PD law with its clipping masks, integration; M and b held) against central
+//! differences of the f64 reference, and the flex operation's forward and backward against the f64
+//! reference, with gradients through burn's autodiff.
 
 use burn::tensor::{Device, Tensor, TensorData};
 use lift::envs::TaskConfig;

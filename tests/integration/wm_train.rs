@@ -1,8 +1,8 @@
-//! `lift wm train|eval|predict` end to end on a CI-sized transition log of
-//! `t1-lowdim-sim-finetune` written by `lift pretrain --log-transitions` (issue 11, must-show 3):
-//! training lowers the held-out NLL and the 4-step error of both the physics-informed model
-//! and the ensemble; `eval` writes its JSON and an SVG figure; `--resume` continues a run; a
-//! mangled log is an error naming the file and the field; non-finite rows are skipped and counted.
+//! `lift wm train|eval|predict` end to end on a CI-sized transition log of `t1-lowdim-sim-finetune`
+//! written by `lift pretrain --log-transitions` (docs/wm.md, "Shown"): training lowers the held-out
+//! NLL and the 4-step error of both the physics-informed model and the ensemble; `eval` writes its
+//! JSON and an SVG figure; `--resume` continues a run; a mangled log is an error naming the file
+//! and the field; non-finite rows are skipped and counted.
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;

@@ -1,6 +1,6 @@
-// Observation rows of T1LowDimJoystick (TASKS_REFERENCE.md §1; OBS_* / PRIV_* offsets of the
-// layout table, src/envs/layout.rs), into `next` or `cur` per obs_target. The actor row is noisy
-// when `noisy`; the privileged row starts with the same row noise-free.
+// Observation rows of T1LowDimJoystick (docs/tasks.md, "T1LowDimJoystick"; OBS_* / PRIV_*
+// offsets of the layout table, src/envs/layout.rs), into `next` or `cur` per obs_target. The
+// actor row is noisy when `noisy`; the privileged row starts with the same row noise-free.
 //!include envs/joystick/obs_joystick_common.wgsl
 
 fn write_observation(s: Sensors, noisy: bool) {

@@ -1,7 +1,8 @@
-// Observation rows of T1LowDimSimFinetune (TASKS_REFERENCE.md §2): the actor (47), privileged
-// (55) and world-model (57) rows, every entry mapped 2 (x − lo)/(hi − lo) − 1 with the bounds of
-// the layout table (src/envs/layout.rs; OBS_* / PRIV_* / WM_* offsets and *_LO, *_HI, *_PAD
-// bounds in the generated include). The privileged and world-model rows start with the actor row.
+// Observation rows of T1LowDimSimFinetune (docs/tasks.md, "T1LowDimSimFinetune"): the actor
+// (47), privileged (55) and world-model (57) rows, every entry mapped 2 (x − lo)/(hi − lo) − 1
+// with the bounds of the layout table (src/envs/layout.rs; OBS_* / PRIV_* / WM_* offsets and
+// *_LO, *_HI, *_PAD bounds in the generated include). The privileged and world-model rows start
+// with the actor row.
 
 fn write_observation(s: Sensors, noisy: bool) {
     let c = command();

@@ -1,7 +1,7 @@
-// Observation rows of Playground T1Joystick / G1Joystick (TASKS_REFERENCE.md §3; OBS_* / PRIV_*
-// offsets of the layout table, src/envs/layout.rs), into `next` or `cur` per obs_target: the
-// actor row (noisy when `noisy`), then the privileged row (the actor row noise-free, then the
-// shared sensor block).
+// Observation rows of Playground T1Joystick / G1Joystick (docs/tasks.md, "Playground T1Joystick
+// and G1Joystick"; OBS_* / PRIV_* offsets of the layout table, src/envs/layout.rs), into `next`
+// or `cur` per obs_target: the actor row (noisy when `noisy`), then the privileged row (the
+// actor row noise-free, then the shared sensor block).
 //!include envs/joystick/obs_joystick_common.wgsl
 
 fn write_observation(s: Sensors, noisy: bool) {

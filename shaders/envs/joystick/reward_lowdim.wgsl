@@ -2,8 +2,8 @@
 // REWARD_TERMS (TERM_* indices generated from src/envs/task.rs) and the clipped total.
 //!include envs/joystick/geometry.wgsl
 
-// Reward terms (unscaled) of the reached state, TASKS_REFERENCE.md §1 (T1LowDimJoystick) and §2
-// (T1LowDimSimFinetune).
+// Reward terms (unscaled) of the reached state: the reward table of docs/tasks.md,
+// "T1LowDimJoystick", with the T1LowDimSimFinetune variants it lists.
 fn reward_terms(s: Sensors) -> f32 {
     reward_total = 0.0;
     let c = command();

@@ -15,7 +15,7 @@ fn foot_height_target(phi: f32, h: f32) -> f32 {
 
 // Playground T1/G1 reward terms (unscaled, PLAYGROUND_TERMS order) of the reached state; `first`
 // marks a foot's first contact, `air` the air times after this step's increment, `peak` the
-// swing peaks, TASKS_REFERENCE.md §3.
+// swing peaks (docs/tasks.md, "Playground T1Joystick and G1Joystick").
 fn reward_terms_pg(s: Sensors, done: bool, first: vec2<f32>, air: vec2<f32>, peak: vec2<f32>) -> f32 {
     reward_total = 0.0;
     let c = command();
@@ -55,8 +55,6 @@ fn reward_terms_pg(s: Sensors, done: bool, first: vec2<f32>, air: vec2<f32>, pea
     var limits = 0.0;
     var pose = 0.0;
     let soft = tp.soft_limit_factor;
-    var n_roll = 0.0;
-    var n_yaw = 0.0;
     for (var k = 0u; k < NU; k++) {
         let tau = aux[si(A_ACT + k)];
         let qd = jqd(k);
@@ -74,8 +72,6 @@ fn reward_terms_pg(s: Sensors, done: bool, first: vec2<f32>, air: vec2<f32>, pea
         if ((grp & (JOINT_HIP_ROLL | JOINT_HIP_YAW)) != 0u) {
             hip += abs(dq);
         }
-        n_roll += select(0.0, 1.0, (grp & JOINT_HIP_ROLL) != 0u);
-        n_yaw += select(0.0, 1.0, (grp & JOINT_HIP_YAW) != 0u);
         if ((grp & JOINT_KNEE) != 0u) {
             knee += abs(dq);
         }
@@ -122,8 +118,10 @@ fn reward_terms_pg(s: Sensors, done: bool, first: vec2<f32>, air: vec2<f32>, pea
     term(TERM_CONTACT_FORCE, max(fl - tp.max_contact_force, 0.0) + max(fr - tp.max_contact_force, 0.0));
     // T1: gated by a lateral command. G1, as upstream computes it: its (hips, 1) index array
     // broadcasts the weights (roll 0 under a lateral command, else 1) against the errors, so
-    // each error counts Σ weights times (TASKS_REFERENCE.md §3, docs/tasks.md).
+    // each error counts Σ weights times (docs/tasks.md, "Parity").
     if (g1) {
+        let n_roll = f32(HIP_ROLL_JOINTS);
+        let n_yaw = f32(HIP_YAW_JOINTS);
         hip *= select(n_roll + n_yaw, n_yaw, c.y > tp.hip_deviation_threshold);
     } else {
         hip *= select(0.0, 1.0, abs(c.y) > tp.hip_deviation_threshold);

@@ -1,6 +1,6 @@
 // Termination of the joystick tasks: a fall (trunk / torso up-vector z < 0), the simulator's
-// non-finite flag, the Playground contact pairs, and with FLAG_STRICT the world-model bounds of
-// TASKS_REFERENCE.md §2.
+// non-finite flag, the Playground contact pairs, and with FLAG_STRICT the world-model safety
+// bounds of LIFT's Brax finetune env (docs/tasks.md, "T1LowDimJoystick": strict termination).
 
 // ZYX Euler roll and pitch of the (unnormalized) base quaternion, as the released is_done.
 fn roll_pitch(q: vec4<f32>) -> vec2<f32> {

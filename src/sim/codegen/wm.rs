@@ -1,10 +1,10 @@
-//! The world model's known-physics step on normalized rows (TASKS_REFERENCE.md §4 items 2–5),
-//! forward and vector–Jacobian product, generated from the kinematic tree with the step's own
-//! emitters (kinematics, RNEA, CRBA, the tree-sparse factorization and solves). One invocation
-//! per sample: decode the row into `(q, v)`, evaluate `M` (with armature) and `b = C + G` once,
-//! run the substeps with `M`, `b` and `f̂` held, encode the next row. The backward pass
-//! recomputes the substeps it needs (no per-substep storage) and treats `M` and `b` as
-//! constants, as the f64 reference `wm::RowStep::vjp` does (docs/wm.md).
+//! The world model's known-physics step on normalized rows (docs/wm.md, "The row step"), forward
+//! and vector–Jacobian product, generated from the kinematic tree with the step's own emitters
+//! (kinematics, RNEA, CRBA, the tree-sparse factorization and solves). One invocation per sample:
+//! decode the row into `(q, v)`, evaluate `M` (with armature) and `b = C + G` once, run the
+//! substeps with `M`, `b` and `f̂` held, encode the next row. The backward pass recomputes the
+//! substeps it needs (no per-substep storage) and treats `M` and `b` as constants, as the f64
+//! reference `wm::RowStep::vjp` does (docs/wm.md).
 
 use super::emitter::{Gen, mass_entry};
 use super::topology::{Kind, Topology};

@@ -1,21 +1,15 @@
-//! Host side of `shaders/envs/joystick.wgsl` (every joystick task: the T1 low-dim pretraining
-//! and finetune variants and Playground's T1/G1): the uniform and per-joint / per-frame twins,
-//! the task-specific generated include, and the two kernels (`pre_step`, `post_step`) with their
-//! bind group over one `VecEnv`'s buffers.
+//! The task kernel's uniform and per-joint / per-frame twins (`shaders/envs/joystick/types.wgsl`)
+//! and how a task's settings and its robot fill them.
 
 use bytemuck::{Pod, Zeroable};
 
-use crate::gpu::layout::KernelInfo;
-use crate::gpu::shader::{compose_with, raw};
-use crate::gpu::{Binding, ComputeKernel, GpuBuffer, GpuContext, workgroups_for};
+use crate::envs::EnvError;
+use crate::envs::task::TaskConfig;
 use crate::gpu_struct;
 use crate::robot::RobotModel;
-use crate::sim::codegen::Topology;
-use crate::sim::{ModelSizes, Simulator, Terrain};
+use crate::sim::Terrain;
 
-use super::EnvError;
-use super::joystick_include::task_include;
-use super::task::{CommandMode, GeomShape, TaskConfig, Termination};
+use super::abi::*;
 
 /// The task kernel's uniform (twin of `TaskParams` in `shaders/envs/joystick/types.wgsl`; every
 /// field is documented there).
@@ -194,7 +188,7 @@ pub struct FrameParams {
 gpu_struct!(FrameParams { offset, extent, role, _pad0, _pad1, _pad2 });
 
 impl FrameParams {
-    fn point(offset: [f32; 4], role: u32) -> Self {
+    pub(super) fn point(offset: [f32; 4], role: u32) -> Self {
         Self { offset, extent: [0.0; 4], role, _pad0: 0, _pad1: 0, _pad2: 0 }
     }
 }
@@ -232,177 +226,8 @@ gpu_struct!(JointParams {
     _pad0
 });
 
-pub const JOINT_HIP_ROLL: u32 = 1;
-pub const JOINT_HIP_YAW: u32 = 2;
-pub const JOINT_KNEE: u32 = 4;
-
-pub const FLAG_NOISE: u32 = 1;
-pub const FLAG_PUSH: u32 = 2;
-pub const FLAG_DR: u32 = 4;
-pub const FLAG_STRICT: u32 = 8;
-pub const FLAG_FIXED_COMMAND: u32 = 16;
-pub const FLAG_FORCE_RESET: u32 = 32;
-/// Compile-time: PD targets clipped to the joint range (`TaskConfig::clip_target`).
-pub const FLAG_CLIP_TARGET: u32 = 128;
-/// Runtime flag of an imagination env (`envs::judge`): score what the buffers hold, no reset.
-pub const FLAG_JUDGE: u32 = 64;
-
-pub const FRAME_IMU: u32 = 0;
-pub const FRAME_LEFT_FOOT: u32 = 1;
-pub const FRAME_RIGHT_FOOT: u32 = 2;
-pub const FRAME_LEFT_CONTACT: u32 = 3;
-pub const FRAME_RIGHT_CONTACT: u32 = 4;
-pub const FRAME_TORSO: u32 = 5;
-pub const FRAME_GEOM: u32 = 6;
-
-/// Task-state slots per env, [slot][N] in the `task` buffer (counters are u32 bit patterns).
-/// The kernel's `T_*` constants are generated from `task_slot_table`.
-pub const T_STEP: usize = 0;
-pub const T_CMD_STEP: usize = 1;
-pub const T_CMD: usize = 2;
-pub const T_FREQ: usize = 5;
-pub const T_PHASE: usize = 6;
-pub const T_PUSH_INTERVAL: usize = 8;
-pub const T_PUSH_STEP: usize = 9;
-pub const T_AIR: usize = 10;
-pub const T_COUNTER: usize = 12;
-pub const T_LAST_ACT: usize = 13;
-/// After the last actions: the Playground tasks' last foot contacts (2) and swing peaks (2).
-pub fn t_last_contact(nu: usize) -> usize {
-    T_LAST_ACT + nu
-}
-pub fn t_swing_peak(nu: usize) -> usize {
-    T_LAST_ACT + nu + 2
-}
-
-pub fn task_slots(nu: usize) -> usize {
-    T_LAST_ACT + nu + 4
-}
-
-/// Every task-state slot with its kernel name, in order (the generated `T_*` constants and
-/// `NTASK`); a unit test checks the slots are contiguous.
-pub fn task_slot_table(nu: usize) -> Vec<(&'static str, usize, usize)> {
-    vec![
-        ("T_STEP", T_STEP, 1),
-        ("T_CMD_STEP", T_CMD_STEP, 1),
-        ("T_CMD", T_CMD, 3),
-        ("T_FREQ", T_FREQ, 1),
-        ("T_PHASE", T_PHASE, 2),
-        ("T_PUSH_INTERVAL", T_PUSH_INTERVAL, 1),
-        ("T_PUSH_STEP", T_PUSH_STEP, 1),
-        ("T_AIR", T_AIR, 2),
-        ("T_COUNTER", T_COUNTER, 1),
-        ("T_LAST_ACT", T_LAST_ACT, nu),
-        ("T_LAST_CONTACT", t_last_contact(nu), 2),
-        ("T_SWING_PEAK", t_swing_peak(nu), 2),
-    ]
-}
-
-fn v4(a: [f64; 3], w: f64) -> [f32; 4] {
+pub(super) fn v4(a: [f64; 3], w: f64) -> [f32; 4] {
     [a[0] as f32, a[1] as f32, a[2] as f32, w as f32]
-}
-
-/// The sensor frames of a joystick task in kernel slot order: imu, left and right foot sites,
-/// every contact point (role left/right by the foot body it hangs on), then for the Playground
-/// tasks the torso site and one frame per sensor geom.
-pub struct FrameSet {
-    pub bodies: Vec<usize>,
-    pub params: Vec<FrameParams>,
-    /// Slot of the torso frame (the imu slot 0 for the low-dim tasks).
-    pub torso: usize,
-    /// Slot of each configured sensor geom, config order.
-    pub geoms: Vec<usize>,
-}
-
-impl FrameSet {
-    pub fn roles(&self) -> Vec<u32> {
-        self.params.iter().map(|f| f.role).collect()
-    }
-}
-
-pub fn frames(model: &RobotModel, config: &TaskConfig) -> Result<FrameSet, EnvError> {
-    let site = |name: &str| {
-        model.frame(name).ok_or_else(|| {
-            EnvError::Config(format!(
-                "robot `{}`: task `{}` needs a site named `{name}` ([[site]])",
-                model.name, config.name
-            ))
-        })
-    };
-    let pg = if config.variant.is_playground() { Some(config.playground()?) } else { None };
-    let imu_name = pg.map_or("imu", |p| p.imu_site.as_str());
-    let (imu, lf, rf) = (site(imu_name)?, site("left_foot")?, site("right_foot")?);
-    if model.bodies[imu.body].parent.is_some() {
-        return Err(EnvError::Config(format!(
-            "robot `{}`: site `{imu_name}` must be on the floating root body (the accelerometer uses the base acceleration)",
-            model.name
-        )));
-    }
-    let mut set = FrameSet { bodies: Vec::new(), params: Vec::new(), torso: 0, geoms: Vec::new() };
-    for (f, role) in [(imu, FRAME_IMU), (lf, FRAME_LEFT_FOOT), (rf, FRAME_RIGHT_FOOT)] {
-        set.bodies.push(f.body);
-        set.params.push(FrameParams::point(v4(f.pose.trans.to_array(), 0.0), role));
-    }
-    for c in &model.contacts {
-        let role = if c.body == lf.body {
-            FRAME_LEFT_CONTACT
-        } else if c.body == rf.body {
-            FRAME_RIGHT_CONTACT
-        } else {
-            return Err(EnvError::Config(format!(
-                "robot `{}`: contact `{}` is on neither foot (the task's foot contacts)",
-                model.name, c.name
-            )));
-        };
-        set.bodies.push(c.body);
-        set.params.push(FrameParams::point(v4(c.pos, c.radius), role));
-    }
-    let Some(pg) = pg else { return Ok(set) };
-    let torso = site(&pg.torso_site)?;
-    set.torso = set.bodies.len();
-    set.bodies.push(torso.body);
-    set.params.push(FrameParams::point(v4(torso.pose.trans.to_array(), 0.0), FRAME_TORSO));
-    for (i, g) in pg.geoms.iter().enumerate() {
-        let link = model.frame(&g.link).ok_or_else(|| {
-            EnvError::Config(format!(
-                "task `{}`: playground.geoms[{i}] (`{}`): robot `{}` has no link `{}`",
-                config.name, g.name, model.name, g.link
-            ))
-        })?;
-        let (offset, extent) = match &g.shape {
-            GeomShape::Box { half, pos } => {
-                if !link.pose.rot.abs_diff_eq(glam::DMat3::IDENTITY, 1e-9) {
-                    return Err(EnvError::Config(format!(
-                        "task `{}`: playground.geoms[{i}] (`{}`): box on link `{}`, which is merged into body `{}` with a rotation; boxes need the body's axes",
-                        config.name, g.name, g.link, model.bodies[link.body].name
-                    )));
-                }
-                let c = link.pose.transform_point(glam::DVec3::from_array(*pos));
-                (v4(c.to_array(), 0.0), v4(*half, 0.0))
-            }
-            GeomShape::Capsule { from, to, radius } => {
-                let a = link.pose.transform_point(glam::DVec3::from_array(*from));
-                let b = link.pose.transform_point(glam::DVec3::from_array(*to));
-                (v4(a.to_array(), 0.0), v4((b - a).to_array(), *radius))
-            }
-        };
-        set.geoms.push(set.bodies.len());
-        set.bodies.push(link.body);
-        set.params.push(FrameParams { offset, extent, role: FRAME_GEOM, _pad0: 0, _pad1: 0, _pad2: 0 });
-    }
-    Ok(set)
-}
-
-/// Contact groups of the generated kinematics: 0 left foot, 1 right foot (by frame role).
-pub fn touch_groups(roles: &[u32]) -> Vec<Option<usize>> {
-    roles
-        .iter()
-        .map(|&r| match r {
-            FRAME_LEFT_CONTACT => Some(0),
-            FRAME_RIGHT_CONTACT => Some(1),
-            _ => None,
-        })
-        .collect()
 }
 
 /// Per-joint task constants, action order; errors name the config field and joint.
@@ -492,7 +317,7 @@ pub fn task_params(
     let q = &home.q;
     let pg = if config.variant.is_playground() { Some(config.playground()?) } else { None };
     let f = |x: f64| x as f32;
-    let pgf = |get: fn(&super::task::PlaygroundConfig) -> f64| pg.map_or(0.0, |p| get(p) as f32);
+    let pgf = |get: fn(&crate::envs::task::PlaygroundConfig) -> f64| pg.map_or(0.0, |p| get(p) as f32);
     Ok(TaskParams {
         hf_origin: [origin[0], origin[1], origin[2], 0.0],
         gravity: v4(gravity, 0.0),
@@ -572,128 +397,4 @@ pub fn task_params(
         _pad1: 0,
         _pad2: 0,
     })
-}
-
-/// The compile-time feature bits of a task (`TASK_FLAGS` of the generated include).
-pub fn task_flags(config: &TaskConfig) -> u32 {
-    [
-        (config.noise, FLAG_NOISE),
-        (config.push, FLAG_PUSH),
-        (config.domain_randomization, FLAG_DR),
-        (config.termination == Termination::Strict, FLAG_STRICT),
-        (config.command == CommandMode::Fixed, FLAG_FIXED_COMMAND),
-        (config.clip_target, FLAG_CLIP_TARGET),
-    ]
-    .into_iter()
-    .filter(|(on, _)| *on)
-    .fold(0, |acc, (_, f)| acc | f)
-}
-
-/// The device buffers of one `VecEnv` that the task kernels bind (besides the simulator's).
-pub struct TaskBuffers<'a> {
-    pub frames: &'a GpuBuffer<FrameParams>,
-    pub joints: &'a GpuBuffer<JointParams>,
-    pub task: &'a GpuBuffer<f32>,
-    pub actions: &'a GpuBuffer<f32>,
-    pub cur: &'a GpuBuffer<f32>,
-    pub next: &'a GpuBuffer<f32>,
-    pub rdone: &'a GpuBuffer<f32>,
-    pub terms: &'a GpuBuffer<f32>,
-    pub scales: &'a GpuBuffer<f32>,
-}
-
-/// `pre_step` and `post_step` with their bind groups (built once).
-pub struct JoystickKernels {
-    pre: ComputeKernel,
-    post: ComputeKernel,
-    pre_group: wgpu::BindGroup,
-    post_group: wgpu::BindGroup,
-    num_envs: usize,
-}
-
-impl JoystickKernels {
-    pub const WORKGROUP_SIZE: u32 = 64;
-    pub const SHADER: &'static str = "envs/joystick.wgsl";
-    /// The include replaced by the task's generated constants, kinematics and variant files
-    /// (`joystick_include::task_include`).
-    pub const GENERATED: &'static str = "envs/task_generated.wgsl";
-
-    pub fn infos() -> Vec<KernelInfo> {
-        ["pre_step", "post_step"]
-            .into_iter()
-            .map(|entry| KernelInfo {
-                shader: Self::SHADER,
-                entry,
-                workgroup_size: [Self::WORKGROUP_SIZE, 1, 1],
-            })
-            .collect()
-    }
-
-    /// The kernel source for a model (its sizes and topology), its task and its sensor frames.
-    pub fn source(
-        sizes: &ModelSizes,
-        topology: &Topology,
-        config: &TaskConfig,
-        set: &FrameSet,
-    ) -> Result<String, EnvError> {
-        let consts = sizes.wgsl();
-        let include = task_include(topology, config, set, sizes.nu)?;
-        Ok(compose_with(Self::SHADER, &|p| match p {
-            "sim/model_sizes.wgsl" => Some(consts.clone()),
-            Self::GENERATED => Some(include.clone()),
-            _ => raw(p).map(str::to_string),
-        })?)
-    }
-
-    /// The kernel source of `config` on `model`, on the CPU (`lift sim wgsl --task`).
-    pub fn source_for(model: &RobotModel, config: &TaskConfig) -> Result<String, EnvError> {
-        config.validate()?;
-        let set = frames(model, config)?;
-        Self::source(&ModelSizes::of(model), &Topology::of(model), config, &set)
-    }
-
-    pub fn new(
-        ctx: &GpuContext,
-        sim: &Simulator,
-        config: &TaskConfig,
-        set: &FrameSet,
-        params_buf: &wgpu::Buffer,
-        b: &TaskBuffers<'_>,
-    ) -> Result<Self, EnvError> {
-        let source = Self::source(&sim.buffers.sizes, &sim.buffers.topology, config, set)?;
-        use Binding::{ReadOnly as R, ReadWrite as W, Uniform as U};
-        let layout = [U, R, R, R, R, W, W, W, W, W, R, W, W, W, W, R];
-        let pre = ComputeKernel::from_source(ctx, Self::SHADER, &source, "pre_step", &layout)?;
-        let post = ComputeKernel::from_source(ctx, Self::SHADER, &source, "post_step", &layout)?;
-        let st = &sim.state;
-        let buffers = [
-            params_buf,
-            sim.buffers.bodies.raw(),
-            b.frames.raw(),
-            b.joints.raw(),
-            sim.kernel.terrain_buffer().raw(),
-            st.state.raw(),
-            st.ctrl.raw(),
-            st.env_params.raw(),
-            st.aux.raw(),
-            b.task.raw(),
-            b.actions.raw(),
-            b.cur.raw(),
-            b.next.raw(),
-            b.rdone.raw(),
-            b.terms.raw(),
-            b.scales.raw(),
-        ];
-        let pre_group = pre.bind_group(ctx, &buffers)?;
-        let post_group = post.bind_group(ctx, &buffers)?;
-        Ok(Self { pre, post, pre_group, post_group, num_envs: st.num_envs })
-    }
-
-    pub fn encode_pre(&self, pass: &mut wgpu::ComputePass<'_>) {
-        self.pre.dispatch(pass, &self.pre_group, workgroups_for(self.num_envs, Self::WORKGROUP_SIZE));
-    }
-
-    pub fn encode_post(&self, pass: &mut wgpu::ComputePass<'_>) {
-        self.post.dispatch(pass, &self.post_group, workgroups_for(self.num_envs, Self::WORKGROUP_SIZE));
-    }
 }

@@ -5,7 +5,7 @@
 use burn::optim::{AdamWConfig, GradientsParams};
 use burn::tensor::{Device, Tensor, TensorData};
 
-use super::sac::Mlp;
+use crate::rl::sac::Mlp;
 
 /// Seconds per AdamW update of an MLP `sizes` on a batch of `batch` rows (after `warmup`
 /// updates), and the final loss (to show the updates learn).
@@ -58,13 +58,13 @@ pub fn time_updates(
 /// does.
 pub fn time_sac_updates(
     device: &Device,
-    config: &super::sac::SacConfig,
+    config: &crate::rl::SacConfig,
     dims: (usize, usize, usize),
     warmup: usize,
     updates: usize,
 ) -> f64 {
-    use super::replay::Batch;
-    use super::sac::Sac;
+    use crate::rl::replay::Batch;
+    use crate::rl::sac::Sac;
     let (o, p, a) = dims;
     let mut sac = Sac::new(config.clone(), o, p, a, device);
     let dev = sac.device.clone();

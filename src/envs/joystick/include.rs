@@ -7,15 +7,17 @@
 
 use crate::sim::codegen::{Topology, kinematics_wgsl};
 
-use super::EnvError;
-use super::joystick::{
+use crate::envs::EnvError;
+use crate::envs::layout::layouts;
+use crate::envs::task::{GeomShape, TaskConfig, Variant};
+
+use super::abi::{
     FLAG_CLIP_TARGET, FLAG_DR, FLAG_FIXED_COMMAND, FLAG_FORCE_RESET, FLAG_JUDGE, FLAG_NOISE, FLAG_PUSH,
     FLAG_STRICT, FRAME_GEOM, FRAME_IMU, FRAME_LEFT_CONTACT, FRAME_LEFT_FOOT, FRAME_RIGHT_CONTACT,
-    FRAME_RIGHT_FOOT, FRAME_TORSO, FrameSet, JOINT_HIP_ROLL, JOINT_HIP_YAW, JOINT_KNEE, task_flags,
-    task_slot_table, task_slots, touch_groups,
+    FRAME_RIGHT_FOOT, FRAME_TORSO, JOINT_HIP_ROLL, JOINT_HIP_YAW, JOINT_KNEE, task_flags, task_slot_table,
+    task_slots,
 };
-use super::layout::layouts;
-use super::task::{GeomShape, TaskConfig, Variant};
+use super::frames::{FrameSet, touch_groups};
 
 /// The observation writer and reward files of a variant (under `shaders/`).
 pub fn variant_files(variant: Variant) -> [&'static str; 2] {
@@ -36,7 +38,7 @@ fn consts(out: &mut String, ty: &str, items: &[(&str, u32)]) {
 
 /// The shared constants: everything but the kinematics and the sensor pairs.
 pub fn constants(config: &TaskConfig, set: &FrameSet, nu: usize) -> String {
-    let mut out = String::from("// ---- task constants (src/envs/joystick_include.rs) ----\n");
+    let mut out = String::from("// ---- task constants (src/envs/joystick/include.rs) ----\n");
     let variants: Vec<(&str, u32)> = Variant::ALL.iter().map(|v| (v.wgsl_name(), v.code())).collect();
     consts(&mut out, "u32", &variants);
     out += &format!("const VARIANT: u32 = {};\n", config.variant.wgsl_name());
@@ -65,6 +67,21 @@ pub fn constants(config: &TaskConfig, set: &FrameSet, nu: usize) -> String {
             ("JOINT_HIP_ROLL", JOINT_HIP_ROLL),
             ("JOINT_HIP_YAW", JOINT_HIP_YAW),
             ("JOINT_KNEE", JOINT_KNEE),
+        ],
+    );
+    // How many hip roll and hip yaw joints the Playground task names (their group bits are
+    // set from the same lists, `joystick::joint_params`): the G1's joint-deviation weights
+    // broadcast over them (reward_playground.wgsl). Names resolve to distinct joints.
+    let count = |names: Option<&Vec<String>>| {
+        names.map_or(0, |v| v.iter().collect::<std::collections::BTreeSet<_>>().len())
+    };
+    let pg = config.playground.as_ref();
+    consts(
+        &mut out,
+        "u32",
+        &[
+            ("HIP_ROLL_JOINTS", count(pg.map(|p| &p.hip_roll_joints)) as u32),
+            ("HIP_YAW_JOINTS", count(pg.map(|p| &p.hip_yaw_joints)) as u32),
         ],
     );
     let slots: Vec<(&str, u32)> = task_slot_table(nu).iter().map(|(n, at, _)| (*n, *at as u32)).collect();

@@ -1,11 +1,11 @@
-//! Structured mutation fuzzing of every parser a user feeds (issue 15, item 3): URDF, robot
-//! sidecar TOML, override TOML, target TOML, a run's `config.json`, the three checkpoint
+//! Structured mutation fuzzing of every parser a user feeds (docs/reliability.md, "Fuzzing"): URDF,
+//! robot sidecar TOML, override TOML, target TOML, a run's `config.json`, the three checkpoint
 //! `state.json` records, the transition-log manifest, `.npy` files and the states JSON of
-//! `lift model dynamics`. `cargo fuzz` (libFuzzer) needs nightly instrumentation and crates
-//! that are not in this project's lock file, so this is an in-process fuzzer without coverage
-//! feedback: seeded, deterministic mutations of a seed corpus (real files of the project) that
-//! know the inputs are text with numbers, names and brackets, and a corpus that grows with
-//! mutants the parser accepted (they reach the checks behind the syntax).
+//! `lift model dynamics`. `cargo fuzz` (libFuzzer) needs nightly instrumentation and crates that
+//! are not in this project's lock file, so this is an in-process fuzzer without coverage feedback:
+//! seeded, deterministic mutations of a seed corpus (real files of the project) that know the
+//! inputs are text with numbers, names and brackets, and a corpus that grows with mutants the
+//! parser accepted (they reach the checks behind the syntax).
 //!
 //! Every input goes through the same entry point a user's file does (the file is written into
 //! a scratch directory first). An execution is a finding when the parser panics, when its error
@@ -32,7 +32,7 @@ static PEAK: AtomicUsize = AtomicUsize::new(0);
 
 /// The system allocator, counting live bytes and their peak while a fuzz execution runs (one
 /// relaxed load per allocation otherwise). Install with
-/// `#[global_allocator] static A: lift::fuzz::CountingAlloc = lift::fuzz::CountingAlloc;`.
+/// `#[global_allocator] static A: lift::qa::fuzz::CountingAlloc = lift::qa::fuzz::CountingAlloc;`.
 pub struct CountingAlloc;
 
 unsafe impl GlobalAlloc for CountingAlloc {
@@ -464,16 +464,16 @@ fn seed_files(files: &[&str]) -> Vec<Vec<u8>> {
 pub fn targets(scratch: &Path) -> Vec<Target> {
     use crate::robot::RobotModel;
     let urdfs = [
-        include_str!("../assets/robots/t1_12dof.urdf"),
-        include_str!("../assets/robots/pendulum.urdf"),
-        include_str!("../assets/robots/g1_29dof.urdf"),
+        include_str!("../../assets/robots/t1_12dof.urdf"),
+        include_str!("../../assets/robots/pendulum.urdf"),
+        include_str!("../../assets/robots/g1_29dof.urdf"),
     ];
     let sidecars = [
-        include_str!("../assets/robots/t1_12dof.toml"),
-        include_str!("../assets/robots/t1_12dof_box.toml"),
-        include_str!("../assets/robots/t1_23dof.toml"),
-        include_str!("../assets/robots/g1_29dof.toml"),
-        include_str!("../assets/robots/pendulum.toml"),
+        include_str!("../../assets/robots/t1_12dof.toml"),
+        include_str!("../../assets/robots/t1_12dof_box.toml"),
+        include_str!("../../assets/robots/t1_23dof.toml"),
+        include_str!("../../assets/robots/g1_29dof.toml"),
+        include_str!("../../assets/robots/pendulum.toml"),
     ];
     // The URDFs the sidecars name, beside the sidecar input.
     let side = scratch.join("sidecar-urdfs");
@@ -482,12 +482,12 @@ pub fn targets(scratch: &Path) -> Vec<Target> {
         ("t1_12dof.urdf", urdfs[0]),
         ("pendulum.urdf", urdfs[1]),
         ("g1_29dof.urdf", urdfs[2]),
-        ("t1_23dof.urdf", include_str!("../assets/robots/t1_23dof.urdf")),
+        ("t1_23dof.urdf", include_str!("../../assets/robots/t1_23dof.urdf")),
     ] {
         std::fs::write(side.join(name), text).expect("fuzz scratch file");
     }
     let t1 = RobotModel::load("t1_12dof").expect("built-in robot");
-    let manifest = include_str!("../assets/fuzz/manifest.json");
+    let manifest = include_str!("../../assets/fuzz/manifest.json");
     let m: serde_json::Value = serde_json::from_str(manifest).expect("seed manifest");
     let dim = |name: &str| {
         m["fields"].as_array().unwrap().iter().find(|f| f["name"] == name).unwrap()["dim"].as_u64().unwrap()
@@ -523,8 +523,8 @@ pub fn targets(scratch: &Path) -> Vec<Target> {
             name: "overrides",
             what: "override TOML applied to a run, a world model and a finetuning config (--config)",
             seeds: seed_files(&[
-                include_str!("../assets/fuzz/overrides.toml"),
-                include_str!("../docs/configs/finetune-t1-cpu.toml"),
+                include_str!("../../assets/fuzz/overrides.toml"),
+                include_str!("../../docs/configs/finetune-t1-cpu.toml"),
             ]),
             file: "fuzz.toml",
             run: Box::new(|p| {
@@ -554,9 +554,9 @@ pub fn targets(scratch: &Path) -> Vec<Target> {
             name: "target",
             what: "finetuning target TOML (ft::Target::load)",
             seeds: seed_files(&[
-                include_str!("../assets/targets/t1-sim-to-sim.toml"),
-                include_str!("../assets/targets/pendulum-damped.toml"),
-                include_str!("../assets/targets/pendulum-heavy.toml"),
+                include_str!("../../assets/targets/t1-sim-to-sim.toml"),
+                include_str!("../../assets/targets/pendulum-damped.toml"),
+                include_str!("../../assets/targets/pendulum-heavy.toml"),
             ]),
             file: "fuzz.toml",
             run: Box::new(|p| {
@@ -566,14 +566,14 @@ pub fn targets(scratch: &Path) -> Vec<Target> {
         Target {
             name: "run-config",
             what: "a pretraining run's config.json (rl::read_config, --resume and --from-config)",
-            seeds: seed_files(&[include_str!("../assets/fuzz/run_config.json")]),
+            seeds: seed_files(&[include_str!("../../assets/fuzz/run_config.json")]),
             file: "config.json",
             run: Box::new(|p| crate::rl::read_config(p).map(drop).map_err(|e| e.to_string())),
         },
         Target {
             name: "sac-state",
             what: "SAC checkpoint state.json (rl::checkpoint::read_state)",
-            seeds: seed_files(&[include_str!("../assets/fuzz/sac_state.json")]),
+            seeds: seed_files(&[include_str!("../../assets/fuzz/sac_state.json")]),
             file: "state.json",
             run: Box::new(|p| {
                 let run = in_checkpoint(p)?;
@@ -583,7 +583,7 @@ pub fn targets(scratch: &Path) -> Vec<Target> {
         Target {
             name: "wm-state",
             what: "world-model checkpoint state.json (wm::checkpoint::read_state)",
-            seeds: seed_files(&[include_str!("../assets/fuzz/wm_state.json")]),
+            seeds: seed_files(&[include_str!("../../assets/fuzz/wm_state.json")]),
             file: "state.json",
             run: Box::new(|p| {
                 let run = in_checkpoint(p)?;
@@ -593,7 +593,7 @@ pub fn targets(scratch: &Path) -> Vec<Target> {
         Target {
             name: "ft-state",
             what: "finetuning checkpoint state.json (ft::store::read_state)",
-            seeds: seed_files(&[include_str!("../assets/fuzz/ft_state.json")]),
+            seeds: seed_files(&[include_str!("../../assets/fuzz/ft_state.json")]),
             file: "state.json",
             run: Box::new(|p| {
                 let run = in_checkpoint(p)?;
@@ -623,7 +623,7 @@ pub fn targets(scratch: &Path) -> Vec<Target> {
         Target {
             name: "states",
             what: "states JSON of lift model dynamics --states, on t1_12dof (robot::states::evaluate_file)",
-            seeds: seed_files(&[include_str!("../assets/fuzz/states_t1_12dof.json")]),
+            seeds: seed_files(&[include_str!("../../assets/fuzz/states_t1_12dof.json")]),
             file: "states.json",
             run: Box::new(move |p| crate::robot::states::evaluate_file(&t1, p).map(drop)),
         },

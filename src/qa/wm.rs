@@ -7,10 +7,10 @@ use std::time::Instant;
 
 use burn::tensor::{Device, Tensor, TensorData};
 
-use super::data::{Field, Transitions};
-use super::model::{Scaling, WmConfig, WmDims, WorldModel};
-use super::train::{Shuffler, Trainer, window_batch};
-use super::{Carried, RowStep, StepSpec, WmError, WmState};
+use crate::wm::data::{Field, Transitions};
+use crate::wm::model::{Scaling, WmConfig, WmDims, WorldModel};
+use crate::wm::train::{Shuffler, Trainer, window_batch};
+use crate::wm::{Carried, RowStep, StepSpec, WmError, WmState};
 
 /// One benchmark result.
 #[derive(Clone, Debug, serde::Serialize)]
@@ -93,7 +93,7 @@ pub fn bench(
     let step = spec.0.clone();
     let dims = WmDims { state: step.state_dim(), action: step.action_dim(), force: step.force_dim() };
     let data = synthetic(&step, 4000, 7)?;
-    let physics = config.model == super::model::ModelKind::Physics;
+    let physics = config.model == crate::wm::model::ModelKind::Physics;
     let out = if physics { dims.force } else { dims.state };
     let scaling = Scaling {
         input_mean: vec![0.0; dims.state + dims.action],
@@ -140,7 +140,7 @@ pub fn bench(
         let action = take(Field::Action, dims.action);
         let force = Tensor::<2>::zeros([n, dims.force], &ad).require_grad();
         let t0 = Instant::now();
-        let next = super::physics_step(state.clone(), action, force, &spec)?;
+        let next = crate::wm::physics_step(state.clone(), action, force, &spec)?;
         let _ = next.clone().detach().into_data();
         let fwd = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();

@@ -1,14 +1,14 @@
-//! Numeric soak (issue 15 item 5, `lift bench soak`): many control steps of a task under
-//! random and adversarial actions, checking after every step that no non-finite value reaches
-//! what a learner stores: the rows to act on, the final rows of finished episodes (the
-//! bootstrapping `next_obs`), the rewards and the done flags. A replay row is made of exactly
-//! these values, so a clean soak means a clean replay. It also counts the env-steps the
-//! simulator's non-finite guard flagged (its status slot: the env went non-finite or out of
-//! bounds and was frozen until its reset).
+//! Numeric soak (docs/reliability.md, "Numeric soak"; `lift bench soak`): many control steps of a
+//! task under random and adversarial actions, checking after every step that no non-finite value
+//! reaches what a learner stores: the rows to act on, the final rows of finished episodes (the
+//! bootstrapping `next_obs`), the rewards and the done flags. A replay row is made of exactly these
+//! values, so a clean soak means a clean replay. It also counts the env-steps the simulator's
+//! non-finite guard flagged (its status slot: the env went non-finite or out of bounds and was
+//! frozen until its reset).
 
 use serde::Serialize;
 
-use super::{EnvError, TaskConfig, VecEnv};
+use crate::envs::{EnvError, TaskConfig, VecEnv};
 use crate::gpu::GpuContext;
 
 /// How the soak picks actions.
@@ -57,8 +57,8 @@ pub struct SoakReport {
 pub fn soak_actions(mode: SoakActions, envs: usize, nu: usize, step: u32, seed: u32) -> Vec<f32> {
     let n = envs * nu;
     match mode {
-        SoakActions::Random => super::rng::uniform_actions(n, step, seed, 0),
-        SoakActions::Saturated => super::rng::uniform_actions(n, step / 25, seed, 1)
+        SoakActions::Random => crate::envs::rng::uniform_actions(n, step, seed, 0),
+        SoakActions::Saturated => crate::envs::rng::uniform_actions(n, step / 25, seed, 1)
             .into_iter()
             .map(|x| if x < 0.0 { -1.0 } else { 1.0 })
             .collect(),

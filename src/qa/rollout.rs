@@ -11,9 +11,9 @@ use crate::gpu::GpuContext;
 use crate::rl::Learner;
 use crate::rl::check::PendulumRun;
 
-use super::FtError;
-use super::pendulum::{PendulumImagine, check_wm_config, fresh_model};
-use super::rollout::rollout;
+use crate::ft::FtError;
+use crate::ft::pendulum::{PendulumImagine, check_wm_config, fresh_model};
+use crate::ft::rollout::rollout;
 
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct RolloutBench {
@@ -81,7 +81,7 @@ fn check_sizes(starts: usize, horizon: usize, reps: usize, hidden: &[usize]) -> 
 
 /// Seconds of each of `reps` rollouts after `warmup` untimed ones, each waited for.
 #[allow(clippy::too_many_arguments)]
-fn time_rollouts<I: super::Imagine>(
+fn time_rollouts<I: crate::ft::Imagine>(
     ctx: &GpuContext,
     model: &crate::wm::model::WorldModel,
     device: &Device,
@@ -138,7 +138,7 @@ fn summarize(
 pub fn bench_rollout_humanoid(
     ctx: &GpuContext,
     device: &Device,
-    target: &super::target::HumanoidTarget,
+    target: &crate::ft::target::HumanoidTarget,
     known: crate::wm::KnownModel,
     step: std::sync::Arc<crate::wm::RowStep>,
     starts: usize,
@@ -160,8 +160,8 @@ pub fn bench_rollout_humanoid(
         l2: vec![5e-5; model_hidden.len() + 1],
         ..Default::default()
     };
-    let model = super::run::fresh_model(device, &cfg, known.dims(), Some(known))?.valid_on(device);
-    let mut task = super::humanoid::HumanoidImagine::new(target, step)?;
+    let model = crate::ft::run::fresh_model(device, &cfg, known.dims(), Some(known))?.valid_on(device);
+    let mut task = crate::ft::humanoid::HumanoidImagine::new(target, step)?;
     let (o, p, w) = env.current_tensors(ctx, &learner.sac.device)?;
     let w = w.ok_or_else(|| FtError::Config("the target task has no world-model state".into()))?;
     let times = time_rollouts(ctx, &model, device, &learner, &mut task, (w, o, p), horizon, reps, warmup)?;
