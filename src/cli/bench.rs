@@ -290,7 +290,8 @@ pub fn run(adapter: &str, cmd: BenchCommand) -> Result<()> {
             sac.sac.fused = !plain;
             let ops = if !plain && backend == TrainBackend::Flex { "fused" } else { "plain" };
             let secs = lift::qa::train_probe::time_sac_updates(&device, &sac.sac, (o, p, a), warmup, updates);
-            let flops = lift::rl::fused::update_flops((o, p, a), &actor, &critic, batch);
+            let delay = sac.sac.policy_delay;
+            let flops = lift::rl::fused::update_flops((o, p, a), &actor, &critic, batch, delay);
             eprintln!(
                 "{backend} ({ops}): {:.1} ms per SAC update ({:.2} updates/s), {:.3} GFLOP of products, {:.1} GFLOP/s",
                 secs * 1e3,
@@ -301,7 +302,7 @@ pub fn run(adapter: &str, cmd: BenchCommand) -> Result<()> {
             // The same products alone, in the update's threading pattern: the bound the update
             // would reach if nothing but the products cost time.
             let products = (ops == "fused").then(|| {
-                let s = lift::qa::train_probe::time_update_products((o, p, a), &actor, &critic, batch, warmup, updates);
+                let s = lift::qa::train_probe::time_update_products((o, p, a), &actor, &critic, batch, delay, warmup, updates);
                 eprintln!(
                     "the update's products alone: {:.1} ms ({:.1} GFLOP/s); the update runs at {:.0} % of that",
                     s * 1e3,

@@ -97,12 +97,15 @@ pub fn time_sac_updates(
 /// Seconds of the matrix products alone of one fused SAC update (`rl::fused::update_flops`
 /// counts them), run on scratch buffers in the update's own pattern: the actor's products on
 /// the rayon pool, each critic's on its own thread beside its twin. The update's time over this
-/// is what everything that is not a product costs (after `warmup` rounds, mean of `reps`).
+/// is what everything that is not a product costs (after `warmup` rounds, mean of `reps`). With
+/// a `policy_delay` of d the actor's step (its forward at the observations, the critics at its
+/// actions, its backward) runs in every d-th round only, as in the update.
 pub fn time_update_products(
     dims: (usize, usize, usize),
     actor_hidden: &[usize],
     critic_hidden: &[usize],
     rows: usize,
+    policy_delay: usize,
     warmup: usize,
     reps: usize,
 ) -> f64 {
@@ -142,7 +145,7 @@ pub fn time_update_products(
     };
     let (mut ax, mut ay, aw) = (buf(), buf(), buf());
     let mut c: [(Vec<f32>, Vec<f32>, Vec<f32>); 2] = [(buf(), buf(), buf()), (buf(), buf(), buf())];
-    let mut once = || {
+    let mut once = |actor_step: bool| {
         fwd(&sa, &mut ax, &mut ay, &aw, Threads::Pool);
         let [c0, c1] = &mut c;
         let critic = |(x, y, w): &mut (Vec<f32>, Vec<f32>, Vec<f32>)| {
@@ -151,6 +154,9 @@ pub fn time_update_products(
             bwd(&sc, x, y, w, true, 0, Threads::One);
         };
         rayon::join(|| critic(c0), || critic(c1));
+        if !actor_step {
+            return;
+        }
         fwd(&sa, &mut ax, &mut ay, &aw, Threads::Pool);
         let through = |(x, y, w): &mut (Vec<f32>, Vec<f32>, Vec<f32>)| {
             fwd(&sc, x, y, w, Threads::One);
@@ -159,12 +165,13 @@ pub fn time_update_products(
         rayon::join(|| through(c0), || through(c1));
         bwd(&sa, &mut ax, &mut ay, &aw, true, 0, Threads::Pool);
     };
-    for _ in 0..warmup {
-        once();
+    let d = policy_delay.max(1);
+    for i in 0..warmup {
+        once(i % d == 0);
     }
     let t0 = std::time::Instant::now();
-    for _ in 0..reps {
-        once();
+    for i in 0..reps {
+        once(i % d == 0);
     }
     t0.elapsed().as_secs_f64() / reps.max(1) as f64
 }

@@ -365,12 +365,14 @@ impl FusedSac {
 /// `rows` batch rows, counted as `FusedSac::update` forms them: the target actions and twin
 /// target critics, both critics forward and backward with weight gradients, the actor's forward,
 /// the critics' forward and input-gradient backward at the actor's actions (action columns
-/// only at the first layer), and the actor's backward.
+/// only at the first layer), and the actor's backward. With a `policy_delay` of d the actor's
+/// part runs on every d-th update only: the count is the mean over d updates.
 pub fn update_flops(
     dims: (usize, usize, usize),
     actor_hidden: &[usize],
     critic_hidden: &[usize],
     rows: usize,
+    policy_delay: usize,
 ) -> f64 {
     let (o, p, a) = dims;
     let sizes = |input: usize, hidden: &[usize], out: usize| -> Vec<usize> {
@@ -386,7 +388,7 @@ pub fn update_flops(
     let target = fa + 2.0 * fc;
     let critic = 2.0 * (fc + fc + (fc - fc_first));
     let actor = fa + 2.0 * (fc + (fc - fc_first) + fc_action_cols) + (fa + (fa - fa_first));
-    target + critic + actor
+    target + critic + actor / policy_delay.max(1) as f64
 }
 
 /// One parameter tensor's Adam state, as burn's `AdamW` records it.
