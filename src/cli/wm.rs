@@ -222,13 +222,10 @@ fn resolve_backend(
             (device, spec.into())
         }
         Plant::Pendulum(p) => {
-            let (device, _) = match backend {
-                TrainBackend::Ndarray => bail!(
-                    "--backend ndarray: the world model's physics step runs on flex or wgpu, not ndarray"
-                ),
-                b => (ctx.train_device(b)?, ()),
-            };
-            (device, (*p).into())
+            if backend == TrainBackend::Ndarray {
+                bail!("--backend ndarray: the world model's physics step runs on flex or wgpu, not ndarray");
+            }
+            (ctx.train_device(backend)?, (*p).into())
         }
     };
     Ok((backend, device, spec, ctx.summary.name.clone()))
