@@ -222,6 +222,14 @@ pub fn figures(kind: RunKind) -> Vec<FigureSpec> {
                 &[("eval/mean_return", "evaluation"), ("collect_return", "collection")],
             ),
             fig("episode_length", "Episode length", "env_steps", "target env steps", "control steps", LENGTH),
+            fig(
+                "forward_speed",
+                "Forward speed (evaluation)",
+                "env_steps",
+                "target env steps",
+                "m/s",
+                &[("eval/mean_forward_speed", "evaluation")],
+            ),
             fig("losses", "Losses", "env_steps", "target env steps", "loss", LOSSES),
             fig(
                 "rollout",

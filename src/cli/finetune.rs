@@ -85,6 +85,9 @@ pub struct RobotArgs {
     /// Target the simulated robot is (a shipped name or a target TOML file).
     #[arg(long)]
     target: String,
+    /// Commanded forward speed of a humanoid target (m/s; default: the target file's `speed`).
+    #[arg(long)]
+    speed: Option<f64>,
     /// Transitions per batch.
     #[arg(long, default_value_t = 200, value_parser = super::envs)]
     rows: usize,
@@ -532,20 +535,48 @@ impl Run<'_> {
     }
 }
 
-/// `lift bridge robot`: play the robot from the simulated target for `--batches` batches.
+/// `lift bridge robot`: play the robot from the simulated target for `--batches` batches: one
+/// env of the target (a pendulum target's, or a humanoid target's task and simulator with
+/// `--speed` applied) acting with the policy lift publishes.
 pub fn robot(adapter: &str, args: RobotArgs) -> Result<()> {
     if args.rows == 0 || args.batches == 0 {
         bail!("--rows and --batches must be >= 1");
     }
-    let target = PendulumTarget::load(&args.target).context("--target")?;
+    let target = Target::load(&args.target).context("--target")?;
     let ctx = context(adapter)?;
     let device = burn::tensor::Device::flex();
-    let env = PendulumEnv::with_physics(&ctx, 1, &target.pendulum)?;
-    let mut collector = EnvCollector::new(&ctx, env, args.seed)?;
     let timeout = std::time::Duration::from_secs_f64(args.timeout.max(0.0));
-    let n =
-        bridge::play(&ctx, &args.dir, "pendulum", &mut collector, &device, args.rows, args.batches, timeout)
-            .with_context(|| format!("--dir {}", args.dir.display()))?;
+    let at = || format!("--dir {}", args.dir.display());
+    let n = match target {
+        Target::Pendulum(t) => {
+            if args.speed.is_some() {
+                bail!("--speed: the pendulum target has no velocity command");
+            }
+            let env = PendulumEnv::with_physics(&ctx, 1, &t.pendulum)?;
+            let mut collector = EnvCollector::new(&ctx, env, args.seed)?;
+            bridge::play(
+                &ctx,
+                &args.dir,
+                "pendulum",
+                &mut collector,
+                &device,
+                args.rows,
+                args.batches,
+                timeout,
+            )
+            .with_context(at)?
+        }
+        Target::Humanoid(mut t) => {
+            if let Some(v) = args.speed {
+                t = t.with_speed(v).context("--speed")?;
+            }
+            let env = VecEnv::with_sim(&ctx, t.task.clone(), t.sim.clone(), 1)?;
+            let mut collector = EnvCollector::new(&ctx, env, args.seed)?;
+            let task = t.base_task.clone();
+            bridge::play(&ctx, &args.dir, &task, &mut collector, &device, args.rows, args.batches, timeout)
+                .with_context(at)?
+        }
+    };
     println!("{}", serde_json::json!({ "dir": args.dir, "batches": n, "rows": n * args.rows }));
     Ok(())
 }

@@ -313,8 +313,9 @@ fn finetune_through_the_bridge_with_a_process_playing_the_robot() {
 /// `t1-lowdim-sim-finetune` pretraining run with its transition log, a world model trained on
 /// the log, then `lift finetune` in the shipped sim-to-sim target at `--speed 0.6`: metrics per
 /// epoch with imagined rows judged by the target task's kernel, the forward speed of the
-/// evaluation, the target's settings recorded, and a resumed epoch. A pendulum policy is
-/// refused by the humanoid target.
+/// evaluation, the target's settings recorded, a resumed epoch, and an epoch through the bridge
+/// with a process playing the humanoid target as the robot. A pendulum policy is refused by the
+/// humanoid target.
 #[test]
 fn t1_finetunes_in_the_sim_to_sim_target_end_to_end() {
     if crate::gpu!().is_none() {
@@ -367,6 +368,13 @@ fn t1_finetunes_in_the_sim_to_sim_target_end_to_end() {
     }
     // env steps: prefill 200 + 100 per epoch.
     assert_eq!(lines[1]["env_steps"], 400);
+    // `lift plot` draws a humanoid run's forward speed as well.
+    let plots = dir.join("plots");
+    let written =
+        crate::support::last_json(&run_ok(lift().args(["plot", "--run"]).arg(&out).arg("--out").arg(&plots)));
+    let names: Vec<&str> =
+        written.as_array().unwrap().iter().map(|w| w["figure"].as_str().unwrap()).collect();
+    assert!(names.contains(&"forward_speed"), "{names:?}");
     let rc: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("config.json")).unwrap()).unwrap();
     let task = &rc["target"]["humanoid"]["task"];
@@ -378,6 +386,44 @@ fn t1_finetunes_in_the_sim_to_sim_target_end_to_end() {
     let lines = metrics(&out);
     assert_eq!(lines.len(), 3);
     assert_eq!(lines[2]["env_steps"], 500);
+    // Through the bridge: a separate process plays the humanoid target as the robot (prefill
+    // 200 + one epoch of 100 target steps = 3 batches of 100 transitions).
+    let bridge = dir.join("bridge");
+    let robot = lift()
+        .args(["bridge", "robot", "--target", "t1-sim-to-sim", "--speed", "0.6", "--rows", "100"])
+        .args(["--batches", "3", "--timeout", "300", "--dir"])
+        .arg(&bridge)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let bridged = dir.join("ft_bridge");
+    let mut c = finetune_to(&policy, &wm, &bridged, &cfg, "1", target);
+    c.args(["--speed", "0.6", "--bridge"]).arg(&bridge);
+    run_ok(&mut c);
+    let played = robot.wait_with_output().unwrap();
+    assert!(played.status.success(), "robot: {}", String::from_utf8_lossy(&played.stderr));
+    let m = metrics(&bridged);
+    assert_eq!((m.len(), m[0]["env_steps"].as_u64()), (1, Some(300)));
+    assert!(m[0]["rollout"]["rows"].as_u64().unwrap() > 0);
+    assert_eq!(state(&bridged)["pushed"], 300);
+    let mut used: Vec<_> =
+        std::fs::read_dir(bridge.join("used")).unwrap().map(|e| e.unwrap().path()).collect();
+    used.sort();
+    assert_eq!(used.len(), 3, "{used:?}");
+    let b: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(used[0].join("batch.json")).unwrap()).unwrap();
+    assert_eq!(b["task"], "t1-lowdim-sim-finetune");
+    let d = &b["dims"];
+    assert_eq!(
+        (d["obs"].as_u64(), d["privileged"].as_u64(), d["action"].as_u64()),
+        (Some(47), Some(55), Some(12))
+    );
+    let (ok, _, err) = run(lift()
+        .args(["bridge", "robot", "--target", "pendulum-damped", "--speed", "1"])
+        .args(["--batches", "1", "--dir"])
+        .arg(dir.join("b2")));
+    assert!(!ok && err.contains("--speed"), "{err}");
     // A pendulum policy in the humanoid target.
     let pend = dir.join("pend");
     let (pp, pwm) = sources(&pend);
