@@ -1,7 +1,28 @@
-//! File output that never leaves a half-written file in place of a previous one.
+//! File output that never leaves a half-written file in place of a previous one, and the files
+//! of a run directory (`RunFiles`).
 
 use std::io::Write;
 use std::path::Path;
+
+mod run_files;
+pub use run_files::{RunFileError, RunFiles};
+
+/// A setting of a request at fault, by the name of its field (`policy`, `data`, `speed`), with
+/// the value when it names a file or a run: library errors name their own fields, and the
+/// command line says them as its flags.
+#[derive(Debug, thiserror::Error)]
+#[error("{field}{}: {what}", value.as_ref().map(|v| format!(" {v}")).unwrap_or_default())]
+pub struct FieldError {
+    pub field: &'static str,
+    pub value: Option<String>,
+    pub what: String,
+}
+
+impl FieldError {
+    pub fn new(field: &'static str, value: Option<&Path>, what: impl std::fmt::Display) -> Self {
+        Self { field, value: value.map(|p| p.display().to_string()), what: what.to_string() }
+    }
+}
 
 /// Write `bytes` to `path` through `path.tmp` and a rename (atomic on one filesystem).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {

@@ -9,7 +9,7 @@
 //! | module | uses |
 //! |---|---|
 //! | `io` | – |
-//! | `logs` | – |
+//! | `logs` | `io` |
 //! | `nn` | – |
 //! | `gpu` | `io` |
 //! | `robot` | `io` |
@@ -17,10 +17,10 @@
 //! | `envs` | `gpu`, `robot`, `sim` |
 //! | `plot` | `io`, `logs` |
 //! | `rl` | `envs`, `gpu`, `io`, `logs`, `nn`, `sim` |
-//! | `sweep` | `io`, `logs`, `rl` |
+//! | `sweep` | `gpu`, `io`, `logs`, `rl` |
 //! | `export` | `envs`, `io`, `rl`, `robot` |
-//! | `wm` | `envs`, `gpu`, `io`, `nn`, `rl`, `robot`, `sim` |
-//! | `ft` | `envs`, `gpu`, `io`, `rl`, `robot`, `sim`, `wm` |
+//! | `wm` | `envs`, `gpu`, `io`, `logs`, `nn`, `rl`, `robot`, `sim` |
+//! | `ft` | `envs`, `gpu`, `io`, `logs`, `rl`, `robot`, `sim`, `wm` |
 //! | `render` | `envs`, `gpu`, `io`, `plot`, `rl`, `robot`, `sim` |
 //! | `qa` | `envs`, `ft`, `gpu`, `io`, `nn`, `rl`, `robot`, `sim`, `wm` |
 

@@ -2,11 +2,14 @@
 //! are dotted paths of the preset's fields, `train.sac.lr_actor`, `task.action_scale`,
 //! `envs`) and the trial's objective read from its run's `metrics.jsonl`. Optuna itself
 //! (its `create-study`, `ask` and `tell` commands against a storage URL) keeps the study, samples
-//! the parameters and decides; lift schedules nothing of its own.
+//! the parameters and decides; lift schedules nothing of its own. The loop of ask, run and
+//! tell is `study`.
 
 use std::path::Path;
 
 use crate::rl::RunDir;
+
+pub mod study;
 
 /// What a trial is scored by.
 #[derive(Clone, Copy, Debug, PartialEq)]

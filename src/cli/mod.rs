@@ -1,8 +1,8 @@
 //! Command tree (clap derive). Each subcommand turns its flags into the library's options, runs
 //! the library, maps the library's errors onto its flags and prints: human-readable text or,
 //! with `--json`, one JSON document on stdout. Some subcommands still hold parts of their run's
-//! lifecycle here (the world-model and finetuning run files and loops, the sweep's ask/tell
-//! loop), which belong in the library.
+//! lifecycle here (the sweep's ask/tell loop), which belongs in the library; the world model's
+//! and finetuning's are `wm::lifecycle` and `ft::lifecycle`.
 
 mod bench;
 mod env;
@@ -21,6 +21,37 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 
 use lift::gpu::{AdapterChoice, GpuContext};
+
+/// The request field a library error names (`io::FieldError`, alone or inside the error of a
+/// module that names its fields).
+fn field_of(e: &anyhow::Error) -> Option<&lift::io::FieldError> {
+    if let Some(lift::ft::FtError::Field(f)) = e.downcast_ref() {
+        return Some(f);
+    }
+    if let Some(lift::wm::WmError::Field(f)) = e.downcast_ref() {
+        return Some(f);
+    }
+    if let Some(lift::rl::RlError::Field(f)) = e.downcast_ref() {
+        return Some(f);
+    }
+    if let Some(lift::sweep::study::SweepError::Field(f)) = e.downcast_ref() {
+        return Some(f);
+    }
+    e.downcast_ref()
+}
+
+/// A library error as the command line says it: the request field it names becomes its flag
+/// (`field_of`; `eval_speed` is `--eval-speed`).
+fn flagged(e: impl Into<anyhow::Error>) -> anyhow::Error {
+    let e: anyhow::Error = e.into();
+    match field_of(&e) {
+        Some(f) => {
+            let value = f.value.as_ref().map(|v| format!(" {v}")).unwrap_or_default();
+            anyhow::anyhow!("--{}{value}: {}", f.field.replace('_', "-"), f.what)
+        }
+        None => e,
+    }
+}
 
 #[derive(Parser, Debug)]
 #[command(name = "lift", version, about = "GPU-compute engine for humanoid RL (LIFT pipeline) on wgpu")]

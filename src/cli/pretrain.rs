@@ -4,12 +4,11 @@
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
-use lift::envs::pendulum::PendulumEnv;
-use lift::envs::{BatchEnv, VecEnv};
-use lift::gpu::{GpuContext, TrainBackend};
+use lift::envs::BatchEnv;
+use lift::gpu::TrainBackend;
+use lift::rl::lifecycle::{self, Event, Open, Options};
 use lift::rl::{
-    CheckpointPlan, EvalPlan, EvalReport, Overrides, Progress, RlError, RunConfig, RunDir, RunError,
-    RunRequest, TransitionLog, checkpoint, evaluate, log_fields, task_settings, train,
+    EvalReport, Overrides, RunDir, RunRequest, TransitionLog, checkpoint, evaluate, log_fields, task_settings,
 };
 
 use super::context;
@@ -102,122 +101,60 @@ pub fn eval_line(r: &EvalReport) -> String {
     )
 }
 
-/// Train on `env` (evaluating on `eval_env`) into `run`, from its checkpoint when `resume`.
-fn run_on<E: BatchEnv>(
-    ctx: &GpuContext,
-    env: &mut E,
-    eval_env: &mut E,
-    fixed_env: Option<&mut E>,
-    run: &RunDir,
-    config: &RunConfig,
-    args: &PretrainArgs,
-) -> Result<()> {
-    let n = env.num_envs();
-    let device = ctx.train_device(config.backend)?;
-    let resume = args.resume.is_some();
-    if resume && run.recover_checkpoint()? {
-        eprintln!("{}: finished the checkpoint swap a kill interrupted", run.checkpoint_dir().display());
+pub fn run(adapter: &str, args: PretrainArgs) -> Result<()> {
+    if args.envs == Some(0) || args.steps == 0 || args.eval_envs == Some(0) {
+        bail!("--envs, --eval-envs and --steps must be >= 1");
     }
-    let (mut learner, start) = run
-        .learner(config, env.dims(), &device, resume)
-        .with_context(|| format!("--resume {} (--steps {})", run.path().display(), args.steps))?;
-    if resume {
-        // The new total (and the backend and adapter this part runs on) go to config.json
-        // only once the checkpoint has been accepted.
-        run.save_config(config)?;
-        let updates = learner.sac.updates;
-        if start == 0 {
-            eprintln!("{}: no checkpoint yet, starting again from step 0", run.path().display());
-        } else {
-            eprintln!("resuming {} at {} env-steps ({updates} updates)", run.path().display(), start * n);
-        }
-        let moved = run.repair_metrics(start)?;
-        if moved > 0 {
-            eprintln!(
-                "{}: {moved} bytes past the checkpoint (or torn by a kill) moved to {}",
-                run.metrics_path().display(),
-                RunDir::METRICS_ROLLED_BACK
-            );
-        }
-    }
-    // A resumed run's event file starts where its checkpoint ends (the first env-step count
-    // it logs), so TensorBoard drops the rolled-back steps of the killed part.
-    let mut metrics = run.metrics(!args.no_tensorboard, resume.then_some((start + 1) * n))?;
-    let bar = indicatif::ProgressBar::new(config.train.iterations as u64);
-    bar.set_position(start as u64);
-    bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap());
-    let mut log = match &args.log_transitions {
-        // A resumed run continues its log (repaired where a kill left it half-written).
-        Some(dir) if resume && dir.join("manifest.json").exists() => {
-            let at = || format!("--log-transitions {}", dir.display());
-            let (log, repair) =
-                TransitionLog::resume(dir, &log_fields(env), 65_536, serde_json::to_value(config)?, start)
-                    .with_context(at)?;
-            eprintln!(
-                "{}: continuing after {} logged transitions{}{}",
-                dir.display(),
-                repair.rows,
-                if repair.adopted.is_empty() {
-                    String::new()
-                } else {
-                    format!(", adopted {:?}", repair.adopted)
-                },
-                if repair.removed.is_empty() {
-                    String::new()
-                } else {
-                    format!(", removed {:?}", repair.removed)
-                },
-            );
-            Some(log)
-        }
-        Some(dir) => Some(
-            TransitionLog::create(dir, &log_fields(env), 65_536, serde_json::to_value(config)?)
-                .with_context(|| format!("--log-transitions {}", dir.display()))?,
-        ),
-        None => None,
-    };
-    let mut err = None;
-    let plan = CheckpointPlan {
-        run_dir: run.path(),
-        every: args.checkpoint_every,
-        task: &config.task,
-        exact: args.checkpoint_replay,
-    };
-    // A checkpoint saved with --checkpoint-replay resumes exactly.
-    let exact = if resume && start > 0 {
-        lift::rl::checkpoint::load_exact(run.path(), env.dims(), &learner.sac.device)
-            .with_context(|| format!("--resume {}", run.path().display()))?
+    let ctx = context(adapter)?;
+    let backend = TrainBackend::resolve(args.backend.parse().with_context(|| "--backend")?, &ctx);
+    let overrides = args.config.as_deref().map(Overrides::load).transpose().context("--config")?;
+    let open = if let Some(from) = &args.from_config {
+        Open::Rerun { out: &args.out, from }
     } else {
-        None
+        let task = args.task.as_deref().context("--task: required")?;
+        match &args.resume {
+            Some(dir) => {
+                if args.config.is_some() || args.preset.is_some() || args.eval_speed.is_some() {
+                    bail!(
+                        "--resume {}: a resumed run keeps its own settings (config.json); drop --config, --preset and --eval-speed",
+                        dir.display()
+                    );
+                }
+                Open::Resume { dir, task, envs: args.envs, steps: args.steps }
+            }
+            None => {
+                let request = RunRequest {
+                    task,
+                    preset: args.preset.as_deref(),
+                    overrides: overrides.as_ref(),
+                    envs: args.envs,
+                    steps: args.steps,
+                    seed: args.seed,
+                    eval_every: args.eval_every,
+                    eval_envs: args.eval_envs,
+                };
+                Open::New { out: &args.out, request, eval_speed: args.eval_speed }
+            }
+        }
     };
-    if exact.is_some() {
-        eprintln!("exact resume: the replay, the envs' state and the episode statistics are restored");
-    }
-    let eval_seed = config.seed.wrapping_add(1000);
-    let max_episode = config.episode_length();
-    let eval_plan = EvalPlan {
-        env: &mut *eval_env,
-        every: config.eval_every,
-        max_steps: max_episode,
-        seed: eval_seed,
-        fixed_env,
+    let options = Options {
+        log_transitions: args.log_transitions.as_deref(),
+        checkpoint_every: args.checkpoint_every,
+        checkpoint_replay: args.checkpoint_replay,
+        tensorboard: !args.no_tensorboard,
     };
-    let mut last_eval: Option<EvalReport> = None;
-    let trained = train(
-        ctx,
-        &mut learner,
-        env,
-        &config.train,
-        start,
-        log.as_mut(),
-        Some(&plan),
-        Some(eval_plan),
-        exact,
-        |p: &Progress| {
+    let bar = indicatif::ProgressBar::new(0);
+    bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap());
+    let mut show = |e: Event<'_>| match e {
+        Event::Notice(text) => bar.suspend(|| eprintln!("{text}")),
+        Event::Start { start, iterations } => {
+            bar.set_length(iterations as u64);
+            bar.set_position(start as u64);
+        }
+        Event::Step(p) => {
             let sps = p.env_steps as f64 / p.seconds.max(1e-9);
             if let Some(r) = &p.eval {
                 bar.println(format!("[{} env-steps] {}", p.env_steps, eval_line(r)));
-                last_eval = Some(*r);
             }
             if let Some(r) = &p.eval_fixed {
                 bar.println(format!("[{} env-steps] fixed command: {}", p.env_steps, eval_line(r)));
@@ -233,153 +170,13 @@ fn run_on<E: BatchEnv>(
                 p.losses.critic,
                 p.losses.actor
             ));
-            if let Err((path, source)) = metrics.append(p) {
-                let e = lift::rl::RunError::Write { path, source };
-                err.get_or_insert(e);
-            }
-        },
-    );
+        }
+        Event::FinalEval(r) => bar.suspend(|| eprintln!("{}", eval_line(r))),
+    };
+    let summary = lifecycle::pretrain(&ctx, backend, open, &options, &mut show).map_err(super::flagged);
     bar.finish();
-    match trained {
-        Err(e @ RlError::TransitionLog { .. }) => {
-            return Err(anyhow::Error::new(e).context("--log-transitions"));
-        }
-        r => r?,
-    }
-    if let Some(mut l) = log {
-        l.finish().with_context(|| format!("--log-transitions {}", l.dir.display()))?;
-        eprintln!("transitions logged to {}", l.dir.display());
-    }
-    if let Some(e) = err {
-        return Err(e.into());
-    }
-    let report = match last_eval {
-        Some(r) => r,
-        None => {
-            let r = evaluate(ctx, &learner, eval_env, eval_seed, max_episode)?;
-            eprintln!("{}", eval_line(&r));
-            r
-        }
-    };
-    let summary = serde_json::json!({ "eval": report, "env_steps": config.env_steps(),
-        "updates": learner.sac.updates });
-    // The final evaluation beside the metrics (with --eval-every 0 it is in no metrics line).
-    let eval_path = run.path().join(RunDir::FINAL_EVAL);
-    lift::io::write_atomic(&eval_path, summary.to_string().as_bytes())
-        .with_context(|| format!("{}", eval_path.display()))?;
-    println!("{summary}");
+    println!("{}", serde_json::to_string(&summary?)?);
     Ok(())
-}
-
-/// The run's settings: a fresh run's from the preset, `--config` and the flags (its directory
-/// created), or a resumed run's own.
-fn open_run(args: &PretrainArgs, backend: TrainBackend, ctx: &GpuContext) -> Result<(RunDir, RunConfig)> {
-    let adapter = ctx.summary.name.as_str();
-    if let Some(path) = &args.from_config {
-        let config = RunConfig::rerun(path, backend, adapter).context("--from-config")?;
-        check_memory(ctx, &config).context("--from-config")?;
-        let run =
-            RunDir::create(&args.out, &config).with_context(|| format!("--out {}", args.out.display()))?;
-        return Ok((run, config));
-    }
-    let task = args.task.as_deref().context("--task: required")?;
-    if let Some(dir) = &args.resume {
-        if args.config.is_some() || args.preset.is_some() || args.eval_speed.is_some() {
-            bail!(
-                "--resume {}: a resumed run keeps its own settings (config.json); drop --config, --preset and --eval-speed",
-                dir.display()
-            );
-        }
-        let (run, mut config) = RunDir::resume(dir, task, args.envs, args.steps)
-            .with_context(|| format!("--resume {} (--task, --envs)", dir.display()))?;
-        config.backend = backend;
-        config.adapter = adapter.into();
-        check_memory(ctx, &config).with_context(|| format!("--resume {}", dir.display()))?;
-        return Ok((run, config));
-    }
-    let overrides = args.config.as_deref().map(Overrides::load).transpose().context("--config")?;
-    let req = RunRequest {
-        task,
-        preset: args.preset.as_deref(),
-        overrides: overrides.as_ref(),
-        envs: args.envs,
-        steps: args.steps,
-        seed: args.seed,
-        eval_every: args.eval_every,
-        eval_envs: args.eval_envs,
-    };
-    let mut config = RunConfig::new(&req, backend, adapter).map_err(|e| {
-        let flag = match &e {
-            RlError::Run(RunError::Preset { .. }) => "--preset",
-            RlError::Overrides(_) => "--config",
-            RlError::Run(RunError::Settings(_)) => "--envs, --steps",
-            _ => "--task",
-        };
-        anyhow::Error::new(e).context(flag)
-    })?;
-    if let Some(v) = args.eval_speed {
-        let Some(t) = &config.task_config else {
-            bail!("--eval-speed: the pendulum has no velocity command")
-        };
-        t.clone().with_forward_command(v).map_err(anyhow::Error::msg).context("--eval-speed")?;
-        config.eval_speed = Some(v);
-    }
-    check_memory(ctx, &config).context(if args.config.is_some() { "--config" } else { "--preset" })?;
-    let run = RunDir::create(&args.out, &config).with_context(|| format!("--out {}", args.out.display()))?;
-    Ok((run, config))
-}
-
-/// The replay of `config` fits where its backend allocates (checked before anything is
-/// written or allocated).
-fn check_memory(ctx: &GpuContext, config: &RunConfig) -> Result<()> {
-    let dims = match &config.task_config {
-        None => PendulumEnv::DIMS,
-        Some(t) => {
-            let (o, p, _) = t.dims();
-            (o, p, t.robot_nu())
-        }
-    };
-    let capacity = config.train.replay_capacity.max(config.envs);
-    let need = lift::rl::Replay::need(capacity, dims);
-    lift::gpu::memory::check_fits(ctx, config.backend, &need).map_err(anyhow::Error::msg)
-}
-
-pub fn run(adapter: &str, args: PretrainArgs) -> Result<()> {
-    if args.envs == Some(0) || args.steps == 0 || args.eval_envs == Some(0) {
-        bail!("--envs, --eval-envs and --steps must be >= 1");
-    }
-    let ctx = context(adapter)?;
-    let backend = TrainBackend::resolve(args.backend.parse().with_context(|| "--backend")?, &ctx);
-    let (run, config) = open_run(&args, backend, &ctx)?;
-    let envs = || format!("--envs {}", config.envs);
-    match &config.task_config {
-        None => {
-            let mut env = PendulumEnv::new(&ctx, config.envs).with_context(envs)?;
-            let mut eval_env = PendulumEnv::new(&ctx, config.eval_envs).context("--eval-envs")?;
-            run_on(&ctx, &mut env, &mut eval_env, None, &run, &config, &args)
-        }
-        Some(task) => {
-            let mut env =
-                VecEnv::with_sim(&ctx, task.clone(), config.sim.clone(), config.envs).with_context(envs)?;
-            let mut eval_env = VecEnv::with_sim(&ctx, task.clone(), config.sim.clone(), config.eval_envs)
-                .context("--eval-envs")?;
-            let mut fixed = match config.eval_speed {
-                Some(v) => {
-                    let t = task
-                        .clone()
-                        .with_forward_command(v)
-                        .map_err(anyhow::Error::msg)
-                        .context("--eval-speed")?;
-                    Some(
-                        VecEnv::with_sim(&ctx, t, config.sim.clone(), config.eval_envs)
-                            .context("--eval-envs")?,
-                    )
-                }
-                None => None,
-            };
-            run_on(&ctx, &mut env, &mut eval_env, fixed.as_mut(), &run, &config, &args)
-        }
-    }
 }
 
 #[derive(Args, Debug, Clone)]
@@ -429,36 +226,24 @@ fn policy_settings(
     let name = task.map(str::to_string).unwrap_or_else(|| saved.task.clone());
     let mut pendulum = lift::envs::pendulum::PendulumPhysics::default();
     let (task, sim) = match target {
-        Some(t) => match lift::ft::target::Target::load(t).context("--target")? {
-            lift::ft::target::Target::Humanoid(mut h) => {
-                if h.base_task != saved.task {
-                    bail!(
-                        "--target {t}: finetunes `{}` policies; --run {} is a `{}` run",
-                        h.base_task,
-                        run.display(),
-                        saved.task
-                    );
-                }
-                if let Some(v) = speed {
-                    h = h.with_speed(v).context("--speed")?;
-                }
-                (Some(h.evaluation_task()), h.sim)
+        Some(t) => {
+            let target = lift::ft::target::Target::load(t).context("--target")?;
+            if target.policy_task() != saved.task {
+                bail!(
+                    "--target {t}: finetunes `{}` policies; --run {} is a `{}` run",
+                    target.policy_task(),
+                    run.display(),
+                    saved.task
+                );
             }
-            lift::ft::target::Target::Pendulum(p) => {
-                if saved.task != "pendulum" {
-                    bail!(
-                        "--target {t}: a pendulum target; --run {} is a `{}` run",
-                        run.display(),
-                        saved.task
-                    );
+            match target.with_speed(speed).map_err(super::flagged)? {
+                lift::ft::target::Target::Humanoid(h) => (Some(h.evaluation_task()), h.sim),
+                lift::ft::target::Target::Pendulum(p) => {
+                    pendulum = p.pendulum;
+                    (None, saved.sim.clone())
                 }
-                if speed.is_some() {
-                    bail!("--speed: the pendulum target has no velocity command");
-                }
-                pendulum = p.pendulum;
-                (None, saved.sim.clone())
             }
-        },
+        }
         None if name == saved.task => (saved.task_config.clone(), saved.sim.clone()),
         None => task_settings(&name, None).with_context(|| format!("--task {name}"))?,
     };
@@ -487,19 +272,10 @@ pub fn eval(adapter: &str, args: EvalArgs) -> Result<()> {
     let backend = TrainBackend::resolve(args.place.backend.parse().with_context(|| "--backend")?, &ctx);
     let device = ctx.train_device(backend)?;
     let envs = || format!("--envs {}", args.envs);
-    let report = match task {
-        None => {
-            let mut env = PendulumEnv::with_physics(&ctx, args.envs, &pendulum).with_context(envs)?;
-            let (learner, _) = checkpoint::load(&args.run, env.dims(), &device).with_context(at)?;
-            evaluate(&ctx, &learner, &mut env, args.seed, 200)?
-        }
-        Some(task) => {
-            let len = task.episode_length as usize;
-            let mut env = VecEnv::with_sim(&ctx, task, sim, args.envs).with_context(envs)?;
-            let (learner, _) = checkpoint::load(&args.run, env.dims(), &device).with_context(at)?;
-            evaluate(&ctx, &learner, &mut env, args.seed, len)?
-        }
-    };
+    let steps = lift::envs::episode_steps(task.as_ref());
+    let mut env = lift::envs::boxed(&ctx, task, sim, &pendulum, args.envs).with_context(envs)?;
+    let (learner, _) = checkpoint::load(&args.run, env.dims(), &device).with_context(at)?;
+    let report = evaluate(&ctx, &learner, &mut env, args.seed, steps)?;
     eprintln!("{}", eval_line(&report));
     println!(
         "{}",
@@ -562,26 +338,12 @@ pub fn collect(adapter: &str, args: CollectArgs) -> Result<()> {
         logged.task = t.name.clone();
     }
     let meta = serde_json::to_value(&logged)?;
-    let (report, log_dir) = match &task {
-        None => {
-            let mut env = PendulumEnv::with_physics(&ctx, args.envs, &pendulum).with_context(envs)?;
-            let (learner, _) = checkpoint::load(&args.run, env.dims(), &device).with_context(at)?;
-            let mut log =
-                TransitionLog::create(&args.out, &log_fields(&env), 65_536, meta).with_context(out)?;
-            let r = lift::rl::collect(&ctx, &learner, &mut env, steps, args.seed, stochastic, &mut log)?;
-            log.finish().with_context(out)?;
-            (r, log.dir.clone())
-        }
-        Some(t) => {
-            let mut env = VecEnv::with_sim(&ctx, t.clone(), sim.clone(), args.envs).with_context(envs)?;
-            let (learner, _) = checkpoint::load(&args.run, env.dims(), &device).with_context(at)?;
-            let mut log =
-                TransitionLog::create(&args.out, &log_fields(&env), 65_536, meta).with_context(out)?;
-            let r = lift::rl::collect(&ctx, &learner, &mut env, steps, args.seed, stochastic, &mut log)?;
-            log.finish().with_context(out)?;
-            (r, log.dir.clone())
-        }
-    };
+    let mut env = lift::envs::boxed(&ctx, task, sim, &pendulum, args.envs).with_context(envs)?;
+    let (learner, _) = checkpoint::load(&args.run, env.dims(), &device).with_context(at)?;
+    let mut log = TransitionLog::create(&args.out, &log_fields(&env), 65_536, meta).with_context(out)?;
+    let report = lift::rl::collect(&ctx, &learner, &mut env, steps, args.seed, stochastic, &mut log)?;
+    log.finish().with_context(out)?;
+    let log_dir = log.dir.clone();
     let record = serde_json::json!({ "run": args.run, "task": logged.task, "target": args.place.target,
         "speed": args.place.speed, "stochastic": stochastic, "seed": args.seed, "collect": report });
     super::write_atomic(&log_dir.join("collect.json"), serde_json::to_string_pretty(&record)?.as_bytes())?;

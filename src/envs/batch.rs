@@ -168,6 +168,56 @@ pub trait BatchEnv {
     }
 }
 
+/// A boxed env is an env (`Box<dyn BatchEnv>`: targets and tools that pick the task at run
+/// time); every method goes to the env inside, the defaults included.
+impl<E: BatchEnv + ?Sized> BatchEnv for Box<E> {
+    fn snapshot(&self, ctx: &GpuContext) -> Result<EnvSnapshot, EnvError> {
+        (**self).snapshot(ctx)
+    }
+    fn restore(&mut self, ctx: &GpuContext, snap: &EnvSnapshot) -> Result<(), EnvError> {
+        (**self).restore(ctx, snap)
+    }
+    fn num_envs(&self) -> usize {
+        (**self).num_envs()
+    }
+    fn dims(&self) -> (usize, usize, usize) {
+        (**self).dims()
+    }
+    fn wm_dim(&self) -> usize {
+        (**self).wm_dim()
+    }
+    fn reset(&mut self, ctx: &GpuContext, seed: u32) -> Result<(), EnvError> {
+        (**self).reset(ctx, seed)
+    }
+    fn current(&self, ctx: &GpuContext) -> Result<(Vec<f32>, Vec<f32>), EnvError> {
+        (**self).current(ctx)
+    }
+    fn current_wm(&self, ctx: &GpuContext) -> Result<Vec<f32>, EnvError> {
+        (**self).current_wm(ctx)
+    }
+    fn step_rows(&mut self, ctx: &GpuContext, actions: &[f32]) -> Result<StepRows, EnvError> {
+        (**self).step_rows(ctx, actions)
+    }
+    fn current_tensors(
+        &self,
+        ctx: &GpuContext,
+        dev: &Device,
+    ) -> Result<(Tensor<2>, Tensor<2>, Option<Tensor<2>>), EnvError> {
+        (**self).current_tensors(ctx, dev)
+    }
+    fn step_tensors(
+        &mut self,
+        ctx: &GpuContext,
+        actions: Tensor<2>,
+        dev: &Device,
+    ) -> Result<StepTensors, EnvError> {
+        (**self).step_tensors(ctx, actions, dev)
+    }
+    fn tracking_errors(&self, next_privileged: &[f32]) -> Option<Vec<[f64; 3]>> {
+        (**self).tracking_errors(next_privileged)
+    }
+}
+
 /// Split rows of `row` values into columns [a, b) for each env.
 pub fn columns(rows: &[f32], row: usize, a: usize, b: usize) -> Vec<f32> {
     rows.chunks(row).flat_map(|r| r[a..b].iter().copied()).collect()

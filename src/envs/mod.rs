@@ -47,3 +47,23 @@ pub enum EnvError {
     #[error(transparent)]
     Gpu(#[from] crate::gpu::GpuError),
 }
+
+/// `n` envs of a task chosen at run time: the humanoid `task` with the simulator settings
+/// `sim`, or (None) the pendulum with the constants `pendulum`.
+pub fn boxed(
+    ctx: &crate::gpu::GpuContext,
+    task: Option<TaskConfig>,
+    sim: crate::sim::SimConfig,
+    pendulum: &pendulum::PendulumPhysics,
+    n: usize,
+) -> Result<Box<dyn BatchEnv>, EnvError> {
+    Ok(match task {
+        None => Box::new(pendulum::PendulumEnv::with_physics(ctx, n, pendulum)?),
+        Some(t) => Box::new(VecEnv::with_sim(ctx, t, sim, n)?),
+    })
+}
+
+/// Control steps of one episode of `task` (None: the pendulum).
+pub fn episode_steps(task: Option<&TaskConfig>) -> usize {
+    task.map_or(pendulum::EPISODE_LENGTH, |t| t.episode_length as usize)
+}

@@ -12,6 +12,9 @@ use crate::gpu_struct;
 use super::EnvError;
 use super::batch::{BatchEnv, StepRows, read_step};
 
+/// Control steps of a pendulum episode before it is truncated.
+pub const EPISODE_LENGTH: usize = 200;
+
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct PendulumParams {
@@ -159,7 +162,7 @@ impl PendulumEnv {
         let params = PendulumParams {
             num_envs: n as u32,
             seed: 0,
-            episode_length: 200,
+            episode_length: EPISODE_LENGTH as u32,
             force_reset: 0,
             ctrl_dt: physics.ctrl_dt as f32,
             gravity: physics.gravity as f32,

@@ -31,6 +31,31 @@ pub trait Collector {
     }
 }
 
+/// A boxed collector is a collector (the bridge or an env, chosen at run time).
+impl<C: Collector + ?Sized> Collector for Box<C> {
+    fn dims(&self) -> RowDims {
+        (**self).dims()
+    }
+    fn collect(
+        &mut self,
+        ctx: &GpuContext,
+        learner: &Learner,
+        steps: usize,
+        stochastic: bool,
+    ) -> Result<Vec<RealRow>, FtError> {
+        (**self).collect(ctx, learner, steps, stochastic)
+    }
+    fn finished_returns(&self) -> &[f64] {
+        (**self).finished_returns()
+    }
+    fn consumed(&self) -> &[String] {
+        (**self).consumed()
+    }
+    fn saved(&mut self) -> Result<(), FtError> {
+        (**self).saved()
+    }
+}
+
 /// One env of a `BatchEnv` task.
 pub struct EnvCollector<E: BatchEnv> {
     pub env: E,

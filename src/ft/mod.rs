@@ -11,6 +11,8 @@
 //! - `rollout`: imagination rollouts of the world model with the stochastic actor, rewards and
 //!   terminations from the task's own code (`Imagine`);
 //! - `run`: Algorithm 1 and the SAC baseline, per epoch;
+//! - `lifecycle`: a finetuning run as a directory: its `config.json` (`FtRunConfig`), a new
+//!   run's checks, resume, and the epoch loop with its checkpoints, metrics and bridge;
 //! - `store`: the per-epoch checkpoint (learner, model, the whole env buffer) for resuming;
 //! - `pendulum`: the CI-sized system: the pendulum as a robot (known physics from its URDF),
 //!   targets that change its mass, length and joint friction;
@@ -28,6 +30,7 @@ pub mod collect;
 pub mod config;
 pub mod humanoid;
 pub mod judge;
+pub mod lifecycle;
 pub mod pendulum;
 pub mod rollout;
 pub mod run;
@@ -44,6 +47,12 @@ pub use run::{EpochReport, Finetuner, PhaseSeconds, Resume, fresh_model, start_l
 pub enum FtError {
     #[error("{0}")]
     Config(String),
+    /// A setting of a run request at fault, by its field's name (`policy`, `wm`, `target`,
+    /// `speed`, `config`, `epochs`, `bridge`).
+    #[error(transparent)]
+    Field(#[from] crate::io::FieldError),
+    #[error(transparent)]
+    RunFiles(#[from] crate::io::RunFileError),
     #[error(transparent)]
     Env(#[from] crate::envs::EnvError),
     #[error(transparent)]

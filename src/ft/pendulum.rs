@@ -245,7 +245,7 @@ pub fn finetune(
         collector,
         PendulumImagine::new(*target),
         eval_env,
-        200,
+        crate::envs::pendulum::EPISODE_LENGTH,
         device,
         None,
     )?;

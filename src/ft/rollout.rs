@@ -34,6 +34,22 @@ pub trait Imagine {
     ) -> Result<Judged, FtError>;
 }
 
+/// A boxed task is a task (the target's kind chosen at run time).
+impl<I: Imagine + ?Sized> Imagine for Box<I> {
+    fn obs_std(&self, wm_std: Tensor<2>) -> Tensor<2> {
+        (**self).obs_std(wm_std)
+    }
+    fn judge(
+        &mut self,
+        ctx: &GpuContext,
+        state: &Tensor<2>,
+        action: &Tensor<2>,
+        next: &Tensor<2>,
+    ) -> Result<Judged, FtError> {
+        (**self).judge(ctx, state, action, next)
+    }
+}
+
 /// What one rollout did.
 #[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct RolloutStats {

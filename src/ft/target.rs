@@ -8,7 +8,9 @@
 
 use std::path::Path;
 
-use crate::envs::{TaskConfig, VecEnv};
+use crate::envs::pendulum::PendulumEnv;
+use crate::envs::{BatchEnv, TaskConfig, VecEnv};
+use crate::gpu::GpuContext;
 use crate::rl::apply_table;
 use crate::sim::SimConfig;
 
@@ -40,8 +42,10 @@ pub struct HumanoidTarget {
 /// The keys a target's `[eval]` table may set: the reset spread of the evaluation episodes.
 pub const EVAL_KEYS: [&str; 4] = ["reset_xy", "reset_yaw", "reset_joint_scale", "reset_base_velocity"];
 
-/// Any target.
-#[derive(Clone, Debug, PartialEq)]
+/// Any target (as a finetuning run's config.json records it: `{"humanoid": {…}}` or
+/// `{"pendulum": {…}}`).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Target {
     Pendulum(PendulumTarget),
     Humanoid(HumanoidTarget),
@@ -171,6 +175,45 @@ impl Target {
             Self::Humanoid(t) => &t.name,
         }
     }
+
+    /// The task whose policies and world models finetune here.
+    pub fn policy_task(&self) -> &str {
+        match self {
+            Self::Pendulum(_) => "pendulum",
+            Self::Humanoid(t) => &t.base_task,
+        }
+    }
+
+    /// The target with the fixed forward command `(speed, 0, 0)` when `speed` is given (a
+    /// humanoid target's evaluation too); a pendulum target has no command to set.
+    pub fn with_speed(self, speed: Option<f64>) -> Result<Self, FtError> {
+        let Some(v) = speed else { return Ok(self) };
+        let field = |what: String| FtError::from(crate::io::FieldError::new("speed", None, what));
+        match self {
+            Self::Pendulum(_) => Err(field("the pendulum target has no velocity command".into())),
+            Self::Humanoid(t) => Ok(Self::Humanoid(t.with_speed(v).map_err(|e| field(e.to_string()))?)),
+        }
+    }
+
+    /// `n` envs of the target: of its own task (collection) or, when `evaluation`, of the task
+    /// its evaluation episodes run (`HumanoidTarget::evaluation_task`).
+    pub fn envs(&self, ctx: &GpuContext, n: usize, evaluation: bool) -> Result<Box<dyn BatchEnv>, FtError> {
+        Ok(match self {
+            Self::Pendulum(t) => Box::new(PendulumEnv::with_physics(ctx, n, &t.pendulum)?),
+            Self::Humanoid(t) => {
+                let task = if evaluation { t.evaluation_task() } else { t.task.clone() };
+                Box::new(VecEnv::with_sim(ctx, task, t.sim.clone(), n)?)
+            }
+        })
+    }
+
+    /// Control steps of one episode in the target.
+    pub fn episode_steps(&self) -> usize {
+        match self {
+            Self::Pendulum(_) => crate::envs::pendulum::EPISODE_LENGTH,
+            Self::Humanoid(t) => t.task.episode_length as usize,
+        }
+    }
 }
 
 #[cfg(test)]
@@ -202,6 +245,26 @@ mod tests {
             assert_eq!(a.kd, s.damping, "Kd of the explicit PD is the source's joint damping");
         }
         assert_eq!(m.keyframe("home").unwrap().q[2], 0.72);
+    }
+
+    #[test]
+    fn a_speed_sets_a_humanoid_targets_command_and_is_refused_for_the_pendulum() {
+        let t = Target::load("t1-sim-to-sim").unwrap();
+        assert_eq!((t.policy_task(), t.episode_steps()), ("t1-lowdim-sim-finetune", 1000));
+        assert_eq!(t.clone().with_speed(None).unwrap(), t, "no speed: the file's command");
+        let Target::Humanoid(h) = t.with_speed(Some(0.6)).unwrap() else { panic!("humanoid") };
+        assert_eq!((h.speed(), h.evaluation_task().fixed_command[0]), (0.6, 0.6));
+        let p = Target::load("pendulum-heavy").unwrap();
+        assert_eq!((p.policy_task(), p.episode_steps()), ("pendulum", 200));
+        match p.with_speed(Some(1.0)) {
+            Err(FtError::Field(f)) => assert_eq!((f.field, f.value), ("speed", None)),
+            other => panic!("a pendulum target with a speed: {other:?}"),
+        }
+        // The run config records a target as `{"humanoid": …}` or `{"pendulum": …}`.
+        let p = Target::load("pendulum-damped").unwrap();
+        let v = serde_json::to_value(&p).unwrap();
+        assert!(v.get("pendulum").is_some(), "{v}");
+        assert_eq!(serde_json::from_value::<Target>(v).unwrap(), p);
     }
 
     #[test]

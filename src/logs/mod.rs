@@ -35,7 +35,7 @@ pub struct MetricsLog {
 }
 
 impl MetricsLog {
-    pub const FILE: &'static str = "metrics.jsonl";
+    pub const FILE: &'static str = crate::io::RunFiles::METRICS;
 
     /// Open (create if missing) `spec.dir/metrics.jsonl` for appending, so a resumed run's
     /// metrics stay in one file, and start a new event file when `spec.tensorboard`. Errors

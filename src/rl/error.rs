@@ -29,6 +29,10 @@ pub enum RlError {
     /// checkpoint, a saved replay the n-step returns cannot use).
     #[error("{0}")]
     Training(String),
+    /// A setting of a request at fault, by its field's name (`task`, `preset`, `config`,
+    /// `envs`, `resume`, `out`, `log_transitions`, …).
+    #[error(transparent)]
+    Field(#[from] crate::io::FieldError),
     #[error("reading a tensor back to the host: {0}")]
     TensorRead(#[from] burn::tensor::DataError),
 }

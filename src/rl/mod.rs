@@ -1,7 +1,8 @@
 //! Reinforcement learning on burn, written once against `burn::tensor::Device` (burn's wgpu
 //! backend on the simulator's device, or a CPU backend on a software adapter): SAC, its replay,
 //! normalization and training loop over any `envs::BatchEnv`, checkpoints, transition logs, and
-//! run directories (`RunDir`, `RunConfig`). docs/rl.md.
+//! run directories (`RunDir`, `RunConfig`) and a pretraining run's lifecycle (`lifecycle`).
+//! docs/rl.md.
 
 pub mod check;
 pub mod checkpoint;
@@ -11,6 +12,7 @@ mod error;
 pub mod fused;
 pub mod host_loop;
 mod learner;
+pub mod lifecycle;
 pub mod normalizer;
 pub mod nstep;
 pub mod overrides;

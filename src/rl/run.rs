@@ -10,6 +10,7 @@ use burn::tensor::Device;
 
 use crate::envs::{TaskConfig, VecEnv};
 use crate::gpu::TrainBackend;
+use crate::io::{RunFileError, RunFiles};
 use crate::logs::{MetricsLog, MetricsSpec};
 use crate::sim::SimConfig;
 
@@ -276,37 +277,47 @@ pub enum RunError {
     Settings(String),
 }
 
-/// One run's directory and its layout.
+/// One run's directory and its layout (`io::RunFiles`, the layout every run directory shares).
 #[derive(Clone, Debug)]
 pub struct RunDir {
-    path: PathBuf,
+    files: RunFiles,
+}
+
+impl From<RunFileError> for RunError {
+    fn from(e: RunFileError) -> Self {
+        match e {
+            RunFileError::Read { path, source } => Self::Read { path, source },
+            RunFileError::Write { path, source } => Self::Write { path, source },
+            RunFileError::Parse { path, detail, .. } => Self::Parse { path, what: detail },
+            RunFileError::Exists { path } => Self::Exists { path },
+        }
+    }
 }
 
 impl RunDir {
-    pub const CONFIG: &'static str = "config.json";
-    pub const METRICS: &'static str = MetricsLog::FILE;
-    pub const CHECKPOINT: &'static str = "checkpoint";
-    pub const METRICS_ROLLED_BACK: &'static str = "metrics.rolled_back.jsonl";
+    pub const CONFIG: &'static str = RunFiles::CONFIG;
+    pub const METRICS: &'static str = RunFiles::METRICS;
+    pub const CHECKPOINT: &'static str = RunFiles::CHECKPOINT;
+    pub const METRICS_ROLLED_BACK: &'static str = RunFiles::METRICS_ROLLED_BACK;
     /// The final evaluation, `{"eval": EvalReport, "env_steps": N, "updates": U}`.
     pub const FINAL_EVAL: &'static str = "eval.json";
+
+    fn at(path: &Path) -> Self {
+        Self { files: RunFiles::new(path) }
+    }
 
     /// A new run in `path` (created if missing) with `config` saved. A directory that holds a
     /// run already (its `config.json`) is refused: nothing of it is overwritten.
     pub fn create(path: &Path, config: &RunConfig) -> Result<Self, RunError> {
-        let run = Self { path: path.to_path_buf() };
-        if run.config_path().exists() {
-            return Err(RunError::Exists { path: path.to_path_buf() });
-        }
-        std::fs::create_dir_all(path)
-            .map_err(|source| RunError::Write { path: path.to_path_buf(), source })?;
-        run.save_config(config)?;
+        let run = Self::at(path);
+        run.files.create(config)?;
         Ok(run)
     }
 
     /// The run in `path` and its saved settings. A missing, unreadable or invalid
     /// `config.json` is an error naming it.
     pub fn open(path: &Path) -> Result<(Self, RunConfig), RunError> {
-        let run = Self { path: path.to_path_buf() };
+        let run = Self::at(path);
         let config = run.load_config()?;
         Ok((run, config))
     }
@@ -336,27 +347,24 @@ impl RunDir {
     }
 
     pub fn path(&self) -> &Path {
-        &self.path
+        self.files.path()
     }
 
     pub fn config_path(&self) -> PathBuf {
-        self.path.join(Self::CONFIG)
+        self.files.config_path()
     }
 
     pub fn metrics_path(&self) -> PathBuf {
-        self.path.join(Self::METRICS)
+        self.files.metrics_path()
     }
 
     pub fn checkpoint_dir(&self) -> PathBuf {
-        self.path.join(Self::CHECKPOINT)
+        self.files.checkpoint_dir()
     }
 
     /// Write `config.json` atomically (an interrupted write leaves the previous one).
     pub fn save_config(&self, config: &RunConfig) -> Result<(), RunError> {
-        let path = self.config_path();
-        let text = serde_json::to_string_pretty(config)
-            .map_err(|e| RunError::Parse { path: path.clone(), what: e.to_string() })?;
-        crate::io::write_atomic(&path, text.as_bytes()).map_err(|source| RunError::Write { path, source })
+        Ok(self.files.save_config(config)?)
     }
 
     /// Read and check `config.json`.
@@ -364,23 +372,17 @@ impl RunDir {
         read_config(&self.config_path())
     }
 
-    /// Before a resumed run appends to `metrics.jsonl`: a torn last line (a killed run) and the
-    /// records of batched steps at or after `start` (steps the checkpoint rolls back) move to
-    /// `metrics.rolled_back.jsonl`, so the file's `iteration`s run 0, 1, … without a gap or a
-    /// repeat, and nothing written is lost. Returns the bytes moved.
-    pub fn repair_metrics(&self, start: usize) -> Result<usize, RunError> {
-        let path = self.metrics_path();
-        let aside = self.path.join(Self::METRICS_ROLLED_BACK);
-        let keep = |v: &serde_json::Value| v["iteration"].as_u64().is_some_and(|i| (i as usize) < start);
-        crate::io::repair_jsonl(&path, &aside, keep).map_err(|source| RunError::Write { path, source })
+    /// Before a resumed run appends to `metrics.jsonl`: the records of batched steps
+    /// (`iteration`) at or after `start`, which the checkpoint rolls back, and a torn last line
+    /// move aside (`RunFiles::repair_metrics`). Returns the notice when anything moved.
+    pub fn repair_metrics(&self, start: usize) -> Result<Option<String>, RunError> {
+        Ok(self.files.repair_metrics("iteration", start as u64)?)
     }
 
-    /// Finish a checkpoint swap that a kill interrupted (`io::recover_dir`); call before
-    /// resuming. Returns whether it repaired one.
-    pub fn recover_checkpoint(&self) -> Result<bool, RunError> {
-        let tmp = self.path.join("checkpoint.tmp");
-        crate::io::recover_dir(&tmp, &self.checkpoint_dir())
-            .map_err(|(path, source)| RunError::Write { path, source })
+    /// Finish a checkpoint swap that a kill interrupted (`RunFiles::recover_checkpoint`); call
+    /// before resuming. Returns the notice when it repaired one.
+    pub fn recover_checkpoint(&self) -> Result<Option<String>, RunError> {
+        Ok(self.files.recover_checkpoint()?)
     }
 
     /// `metrics.jsonl` opened for appending (created if missing), so the metrics of a resumed
@@ -388,7 +390,7 @@ impl RunDir {
     /// (`restart_at`: the env step a resumed run continues from).
     pub fn metrics(&self, tensorboard: bool, restart_at: Option<usize>) -> Result<MetricsLog, RunError> {
         MetricsLog::open(&MetricsSpec {
-            dir: self.path.clone(),
+            dir: self.path().to_path_buf(),
             step_key: "env_steps",
             skip: &["iteration"],
             tensorboard,
@@ -415,7 +417,7 @@ impl RunDir {
             device.seed(u64::from(config.seed) ^ 0x1417_1417);
             return Ok((Learner::new(config.train.sac.clone(), dims, device, config.train.normalize), 0));
         }
-        let (learner, st) = checkpoint::load(&self.path, dims, device)?;
+        let (learner, st) = checkpoint::load(self.path(), dims, device)?;
         let state = self.checkpoint_dir().join("state.json");
         if st.task != config.task {
             return Err(

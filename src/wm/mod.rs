@@ -9,6 +9,7 @@ pub mod eval;
 pub mod gpu;
 pub mod host;
 mod known;
+pub mod lifecycle;
 pub mod model;
 pub mod op;
 pub mod pendulum;
@@ -42,4 +43,9 @@ pub enum WmError {
     /// A transition log that cannot be trained on; names the file and field.
     #[error("{0}")]
     Data(String),
+    /// A setting of a request at fault, by its field's name (`data`, `run`, `config`, …).
+    #[error(transparent)]
+    Field(#[from] crate::io::FieldError),
+    #[error(transparent)]
+    RunFiles(#[from] crate::io::RunFileError),
 }
