@@ -75,6 +75,9 @@ pub enum BenchCommand {
         /// the CPU backend (flex) trains with by default; other backends always run plain.
         #[arg(long)]
         plain: bool,
+        /// Layer-normalized critics (`SacConfig::critic_layer_norm`; default: the preset's).
+        #[arg(long)]
+        critic_layer_norm: bool,
     },
     /// The host replay at a preset's sizes: one batched step's insert and one minibatch's
     /// sample with one-step and n-step returns (the host loop's replay work per batched step).
@@ -260,7 +263,17 @@ pub fn run(adapter: &str, cmd: BenchCommand) -> Result<()> {
             println!("{}", serde_json::to_string_pretty(&out)?);
             Ok(())
         }
-        BenchCommand::Sac { batch, nets, preset, task, backend, updates, warmup, plain } => {
+        BenchCommand::Sac {
+            batch,
+            nets,
+            preset,
+            task,
+            backend,
+            updates,
+            warmup,
+            plain,
+            critic_layer_norm,
+        } => {
             if updates == 0 {
                 bail!("--updates must be positive");
             }
@@ -304,6 +317,7 @@ pub fn run(adapter: &str, cmd: BenchCommand) -> Result<()> {
             sac.sac.critic_hidden = critic.clone();
             sac.sac.batch = batch;
             sac.sac.fused = !plain;
+            sac.sac.critic_layer_norm |= critic_layer_norm;
             let ops = if !plain && backend == TrainBackend::Flex { "fused" } else { "plain" };
             let secs = lift::qa::train_probe::time_sac_updates(&device, &sac.sac, (o, p, a), warmup, updates);
             let delay = sac.sac.policy_delay;
@@ -331,6 +345,7 @@ pub fn run(adapter: &str, cmd: BenchCommand) -> Result<()> {
                 "bench": "sac_update", "backend": backend.to_string(), "ops": ops, "adapter": ctx.summary.name,
                 "task": task, "preset": preset, "dims": {"obs": o, "privileged": p, "action": a},
                 "actor_hidden": actor, "critic_hidden": critic, "batch": batch, "updates": updates,
+                "critic_layer_norm": sac.sac.critic_layer_norm,
                 "seconds_per_update": secs, "updates_per_second": 1.0 / secs,
                 "flops_per_update": flops, "gflops_per_second": flops / secs / 1e9,
                 "products_alone_seconds": products,

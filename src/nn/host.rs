@@ -211,6 +211,68 @@ multiversion! {
     }
 }
 
+/// ε of the hidden layers' layer normalization (burn's `LayerNormConfig` default).
+pub const LAYER_NORM_EPS: f32 = 1e-5;
+
+multiversion! {
+    /// Hidden layer epilogue with layer normalization (no affine parameters) over `[rows, n]`:
+    /// z += b, then each row normalized, u = (z − mean) / √(var + ε) (var the rows' mean square
+    /// deviation), kept in `z`, with 1/√(var + ε) in `rstd` `[rows]`; s = σ(u); h = u·s.
+    pub fn bias_norm_swish(z: &mut [f32], s: &mut [f32], h: &mut [f32], rstd: &mut [f32], bias: &[f32]) {
+        let n = bias.len();
+        let rows = z.chunks_exact_mut(n).zip(s.chunks_exact_mut(n)).zip(h.chunks_exact_mut(n));
+        for (((zr, sr), hr), r) in rows.zip(rstd.iter_mut()) {
+            let mut sum = 0.0f32;
+            for j in 0..n {
+                zr[j] += bias[j];
+                sum += zr[j];
+            }
+            let mean = sum / n as f32;
+            let mut sq = 0.0f32;
+            for j in 0..n {
+                let c = zr[j] - mean;
+                sq += c * c;
+            }
+            let inv = 1.0 / (sq / n as f32 + LAYER_NORM_EPS).sqrt();
+            *r = inv;
+            for j in 0..n {
+                let u = (zr[j] - mean) * inv;
+                let ss = sigmoid(u);
+                zr[j] = u;
+                sr[j] = ss;
+                hr[j] = u * ss;
+            }
+        }
+    }
+}
+
+multiversion! {
+    /// Backward of `bias_norm_swish` over `[rows, n]`, in place: d (the gradient of h) becomes
+    /// the gradient of the pre-normalization z, through swish (at u, with s = σ(u)) and then the
+    /// normalization: dz = rstd (du − mean(du) − u · mean(du ⊙ u)) per row; the bias gradient
+    /// db = Σ_rows dz (overwritten).
+    pub fn norm_swish_backward(d: &mut [f32], u: &[f32], s: &[f32], rstd: &[f32], db: &mut [f32]) {
+        let n = db.len();
+        db.fill(0.0);
+        let rows = d.chunks_exact_mut(n).zip(u.chunks_exact(n)).zip(s.chunks_exact(n));
+        for (((dr, ur), sr), &r) in rows.zip(rstd.iter()) {
+            let (mut m1, mut m2) = (0.0f32, 0.0f32);
+            for j in 0..n {
+                let g = dr[j] * sr[j] * (1.0 + ur[j] * (1.0 - sr[j]));
+                dr[j] = g;
+                m1 += g;
+                m2 += g * ur[j];
+            }
+            let (m1, m2) = (m1 / n as f32, m2 / n as f32);
+            for j in 0..n {
+                let g = r * (dr[j] - m1 - ur[j] * m2);
+                dr[j] = g;
+                db[j] += g;
+            }
+        }
+    }
+}
+
 /// AdamW's settings, as burn's `AdamWConfig` defaults them.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AdamW {
@@ -273,6 +335,9 @@ pub struct HostMlp {
     /// Weights `[sizes[l], sizes[l + 1]]`, row-major.
     pub w: Vec<Vec<f32>>,
     pub b: Vec<Vec<f32>>,
+    /// Normalize every hidden layer's pre-activation per row before its swish (layer
+    /// normalization without affine parameters, `bias_norm_swish`); no parameters of its own.
+    pub layer_norm: bool,
 }
 
 /// Gradients of a `HostMlp`'s parameters, same shapes.
@@ -288,9 +353,12 @@ pub struct MlpCache {
     rows: usize,
     /// Pre-activations of every layer (the last one is the output).
     z: Vec<Vec<f32>>,
-    /// σ(z) and swish(z) of the hidden layers.
+    /// σ(z) and swish(z) of the hidden layers (of the normalized z with layer normalization,
+    /// which `z` then holds).
     s: Vec<Vec<f32>>,
     h: Vec<Vec<f32>>,
+    /// 1/√(var + ε) of each row of each hidden layer (layer normalization only).
+    rstd: Vec<Vec<f32>>,
     /// Backward scratch: gradient rows of the widest hidden layer, twice.
     d: [Vec<f32>; 2],
 }
@@ -336,7 +404,13 @@ impl HostMlp {
             w.push(pair[0].clone());
             b.push(pair[1].clone());
         }
-        Self { sizes, w, b }
+        Self { sizes, w, b, layer_norm: false }
+    }
+
+    /// This network with (or without) layer normalization of its hidden layers.
+    pub fn with_layer_norm(mut self, on: bool) -> Self {
+        self.layer_norm = on;
+        self
     }
 
     pub fn zero_grads(&self) -> MlpGrads {
@@ -360,6 +434,7 @@ impl HostMlp {
         cache.z = (0..l).map(|i| vec![0.0; rows * self.sizes[i + 1]]).collect();
         cache.s = (0..l - 1).map(|i| vec![0.0; rows * self.sizes[i + 1]]).collect();
         cache.h = (0..l - 1).map(|i| vec![0.0; rows * self.sizes[i + 1]]).collect();
+        cache.rstd = (0..l - 1).map(|_| vec![0.0; rows]).collect();
         let widest = self.sizes[1..].iter().copied().max().unwrap_or(0);
         cache.d = [vec![0.0; rows * widest], vec![0.0; rows * widest]];
     }
@@ -379,7 +454,10 @@ impl HostMlp {
             let (k, n) = (self.sizes[i], self.sizes[i + 1]);
             let input: &[f32] = if i == 0 { x } else { &cache.h[i - 1] };
             matmul(&mut cache.z[i], input, &self.w[i], (rows, n, k), false, false, false, threads);
-            if i + 1 < l {
+            if i + 1 < l && self.layer_norm {
+                let c = &mut *cache;
+                bias_norm_swish(&mut c.z[i], &mut c.s[i], &mut c.h[i], &mut c.rstd[i], &self.b[i]);
+            } else if i + 1 < l {
                 bias_swish(&mut cache.z[i], &mut cache.s[i], &mut cache.h[i], &self.b[i]);
             } else {
                 bias_add(&mut cache.z[i], &self.b[i]);
@@ -409,9 +487,16 @@ impl HostMlp {
         for i in (0..l).rev() {
             let (k, n) = (self.sizes[i], self.sizes[i + 1]);
             let dz = &mut cur[..rows * n];
+            let hidden_backward = |dz: &mut [f32], db: &mut [f32]| {
+                if self.layer_norm {
+                    norm_swish_backward(dz, &cache.z[i], &cache.s[i], &cache.rstd[i], db);
+                } else {
+                    swish_backward(dz, &cache.z[i], &cache.s[i], db);
+                }
+            };
             if let Some(g) = grads.as_deref_mut() {
                 if i + 1 < l {
-                    swish_backward(dz, &cache.z[i], &cache.s[i], &mut g.b[i]);
+                    hidden_backward(dz, &mut g.b[i]);
                 } else {
                     column_sums(dz, &mut g.b[i]);
                 }
@@ -420,7 +505,7 @@ impl HostMlp {
             } else if i + 1 < l {
                 // Only the input gradient is wanted: the bias sums go to a scratch row.
                 let mut db = vec![0.0; n];
-                swish_backward(dz, &cache.z[i], &cache.s[i], &mut db);
+                hidden_backward(dz, &mut db);
             }
             if i > 0 {
                 matmul(&mut next[..rows * k], dz, &self.w[i], (rows, k, n), false, true, false, threads);
@@ -486,16 +571,21 @@ mod tests {
     }
 
     /// The host forward pass, input gradient and parameter gradients against burn's autodiff
-    /// of the same `Mlp`.
+    /// of the same `Mlp`, without and with layer normalization of the hidden layers.
     #[test]
     fn forward_and_backward_match_burn_autodiff() {
+        forward_and_backward_match(false);
+        forward_and_backward_match(true);
+    }
+
+    fn forward_and_backward_match(layer_norm: bool) {
         let dev = Device::flex().autodiff();
         let sizes = [7usize, 33, 18, 5];
         let net = Mlp::new(&sizes, &dev);
         let rows = 13;
         let x = Tensor::<2>::random([rows, 7], Distribution::Normal(0.0, 2.0), &dev).require_grad();
         let w_out = Tensor::<2>::random([rows, 5], Distribution::Normal(0.0, 1.0), &dev);
-        let y = net.forward(x.clone());
+        let y = net.forward_normed(x.clone(), layer_norm);
         let loss = (y.clone() * w_out.clone()).sum();
         let grads = loss.backward();
         let host = HostMlp::from_tensors(
@@ -509,7 +599,8 @@ mod tests {
                     ]
                 })
                 .collect(),
-        );
+        )
+        .with_layer_norm(layer_norm);
         let xv = data(x.clone());
         let mut cache = MlpCache::default();
         let out = host.forward(&xv, rows, &mut cache, Threads::Pool).to_vec();

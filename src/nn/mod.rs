@@ -26,11 +26,22 @@ impl Mlp {
         Self { layers: sizes.windows(2).map(|w| LinearConfig::new(w[0], w[1]).init(device)).collect() }
     }
 
-    pub fn forward(&self, mut x: Tensor<2>) -> Tensor<2> {
+    pub fn forward(&self, x: Tensor<2>) -> Tensor<2> {
+        self.forward_normed(x, false)
+    }
+
+    /// The forward pass; with `layer_norm` every hidden pre-activation is normalized per row,
+    /// (z − mean) / √(var + ε) with no affine parameters, before its swish (`host::HostMlp`'s
+    /// `layer_norm`).
+    pub fn forward_normed(&self, mut x: Tensor<2>, layer_norm: bool) -> Tensor<2> {
         let last = self.layers.len() - 1;
         for (i, l) in self.layers.iter().enumerate() {
             x = l.forward(x);
             if i < last {
+                if layer_norm {
+                    let (var, mean) = x.clone().var_mean_bias(1);
+                    x = (x - mean) / var.add_scalar(host::LAYER_NORM_EPS).sqrt();
+                }
                 x = silu(x);
             }
         }

@@ -43,6 +43,12 @@ pub struct SacConfig {
     /// clipped humanoid reward stays informative (docs/PERF.md, the walking T1).
     #[serde(default = "log_std_max_default")]
     pub log_std_max: f64,
+    /// Normalize each hidden pre-activation of the critics (and their targets) per row before
+    /// its swish: layer normalization without affine parameters (`nn::host::HostMlp::
+    /// layer_norm`), which keeps a high update-to-data critic's features on one scale. The
+    /// checkpoint's tensors are the same; the setting says how they are read.
+    #[serde(default)]
+    pub critic_layer_norm: bool,
 }
 
 fn log_std_max_default() -> f64 {
@@ -158,6 +164,7 @@ impl SacConfig {
             actor_init_log_std: None,
             policy_delay: 1,
             log_std_max: super::dist::LOG_STD_MAX,
+            critic_layer_norm: false,
         }
     }
 }

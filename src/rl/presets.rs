@@ -41,6 +41,7 @@ pub fn preset(name: &str) -> Option<(usize, TrainConfig)> {
                     actor_init_log_std: None,
                     policy_delay: 1,
                     log_std_max: super::dist::LOG_STD_MAX,
+                    critic_layer_norm: false,
                 },
             },
         )
@@ -129,6 +130,7 @@ pub fn preset(name: &str) -> Option<(usize, TrainConfig)> {
                     actor_init_log_std: None,
                     policy_delay: 1,
                     log_std_max: super::dist::LOG_STD_MAX,
+                    critic_layer_norm: false,
                 },
             },
         ),

@@ -98,8 +98,19 @@ impl Critic {
     }
 
     pub fn forward(&self, privileged: Tensor<2>, action: Tensor<2>) -> (Tensor<2>, Tensor<2>) {
+        self.forward_normed(privileged, action, false)
+    }
+
+    /// The two Q values; with `layer_norm` (`SacConfig::critic_layer_norm`) every hidden
+    /// pre-activation is normalized per row.
+    pub fn forward_normed(
+        &self,
+        privileged: Tensor<2>,
+        action: Tensor<2>,
+        layer_norm: bool,
+    ) -> (Tensor<2>, Tensor<2>) {
         let x = Tensor::cat(vec![privileged, action], 1);
-        (self.q1.forward(x.clone()), self.q2.forward(x))
+        (self.q1.forward_normed(x.clone(), layer_norm), self.q2.forward_normed(x, layer_norm))
     }
 }
 
@@ -180,11 +191,12 @@ impl Sac {
             true,
         );
         let fused = fused_here.then(|| {
+            let ln = config.critic_layer_norm;
             let mut f = FusedSac::new(
                 (obs_dim, priv_dim, act_dim),
                 actor.net.to_host(),
-                critic.to_host(),
-                target.to_host(),
+                critic.to_host().map(|c| c.with_layer_norm(ln)),
+                target.to_host().map(|c| c.with_layer_norm(ln)),
                 config.init_log_alpha as f32,
             );
             f.log_std_max = config.log_std_max as f32;
@@ -273,9 +285,10 @@ impl Sac {
     /// them in.
     pub fn set_networks(&mut self, actor: Actor, critic: Critic, target: Critic, temperature: Temperature) {
         if let Some(f) = &mut self.fused {
+            let ln = self.config.critic_layer_norm;
             f.actor = actor.net.to_host();
-            f.critic = critic.to_host();
-            f.target = target.to_host();
+            f.critic = critic.to_host().map(|c| c.with_layer_norm(ln));
+            f.target = target.to_host().map(|c| c.with_layer_norm(ln));
             f.log_alpha =
                 temperature.log_alpha.val().into_data().convert::<f32>().try_to_vec::<f32>().unwrap()[0];
         }
@@ -417,11 +430,12 @@ impl Sac {
             return losses;
         }
         let c = &self.config;
+        let ln = c.critic_layer_norm;
         let alpha = self.temperature.log_alpha.val().exp().detach().reshape([1, 1]);
         // Critics.
         let (m2, s2) = self.actor.forward(b.next_obs);
         let (a2, logp2) = sample_tanh_gaussian_within(m2, s2, eps_next, c.log_std_max);
-        let (t1, t2) = self.target.forward(b.next_privileged, a2.detach());
+        let (t1, t2) = self.target.forward_normed(b.next_privileged, a2.detach(), ln);
         let y = bellman_target(
             b.reward,
             b.terminated,
@@ -432,7 +446,7 @@ impl Sac {
             c.reward_scale,
         )
         .detach();
-        let (q1, q2) = self.critic.forward(b.privileged.clone(), b.action);
+        let (q1, q2) = self.critic.forward_normed(b.privileged.clone(), b.action, ln);
         let e1 = q1 - y.clone();
         let e2 = q2 - y;
         let critic_loss = (e1.clone() * e1).mean() + (e2.clone() * e2).mean();
@@ -448,7 +462,7 @@ impl Sac {
         // Actor.
         let (m, s) = self.actor.forward(b.obs);
         let (a, logp) = sample_tanh_gaussian_within(m, s, eps, c.log_std_max);
-        let (q1, q2) = self.critic.forward(b.privileged, a);
+        let (q1, q2) = self.critic.forward_normed(b.privileged, a, ln);
         let actor_loss = (alpha * logp.clone() - q1.min_pair(q2)).mean();
         let mut grads = actor_loss.backward();
         let g = GradientsParams::from_module(&mut grads, &self.actor);

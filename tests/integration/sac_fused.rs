@@ -27,6 +27,7 @@ fn config(fused: bool) -> SacConfig {
         actor_init_log_std: None,
         policy_delay: 1,
         log_std_max: lift::rl::dist::LOG_STD_MAX,
+        critic_layer_norm: false,
     }
 }
 
@@ -168,4 +169,36 @@ fn fused_deterministic_actions_are_the_plain_actors_actions() {
     for (x, y) in a.iter().zip(&b) {
         assert!((x - y).abs() < 1e-5 && x.abs() <= 1.0, "{x} vs {y}");
     }
+}
+
+/// With layer-normalized critics (`SacConfig::critic_layer_norm`) the two paths still compute
+/// one update, and the normalization changes it (the same start without it ends elsewhere).
+#[test]
+fn layer_normalized_critics_agree_on_both_paths() {
+    let dev = Device::flex();
+    let ln = |fused: bool| SacConfig { critic_layer_norm: true, ..config(fused) };
+    let mut fused = Sac::new(ln(true), DIMS.0, DIMS.1, DIMS.2, &dev);
+    let mut plain = Sac::new(ln(false), DIMS.0, DIMS.1, DIMS.2, &dev);
+    let mut without = Sac::new(config(true), DIMS.0, DIMS.1, DIMS.2, &dev);
+    plain.set_networks(fused.actor(), fused.critic(), fused.target(), fused.temperature());
+    without.set_networks(fused.actor(), fused.critic(), fused.target(), fused.temperature());
+    let ad = fused.device.clone();
+    for step in 0..4u64 {
+        let b = batch(256, &ad);
+        let (n1, n2) = (2 * step, 2 * step + 1);
+        let lf = fused.update_with_noise(b.clone(), noise(256, n1, &ad), noise(256, n2, &ad));
+        let pd = plain.device.clone();
+        let lp = plain.update_with_noise(on(&b, &pd), noise(256, n1, &pd), noise(256, n2, &pd));
+        without.update_with_noise(b, noise(256, n1, &ad), noise(256, n2, &ad));
+        assert!(
+            lf.critic.is_finite() && (lf.critic - lp.critic).abs() <= 1e-4 * (1.0 + lp.critic.abs()),
+            "update {step}: critic loss {} vs {}",
+            lf.critic,
+            lp.critic
+        );
+        assert_same(&fused, &plain, 2e-3, &format!("after update {}", step + 1));
+    }
+    let (_, fc, _) = host_of(&fused);
+    let (_, wc, _) = host_of(&without);
+    assert!(gap(&fc[0], &wc[0]) > 0.01, "the normalization changed nothing: the test cannot tell");
 }
