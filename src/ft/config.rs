@@ -81,6 +81,14 @@ pub struct FinetuneConfig {
     /// LINK_TERMS`) at the state they start from, as the released code's world model does (a
     /// one-step lag); off: every term at the predicted state.
     pub lagged_link_terms: bool,
+    /// Refit the world model's normalization statistics (its input mean and std, its output
+    /// scale) to the env buffer before every fit, as a model trained from scratch on that
+    /// buffer would have them. Off: a pretrained model keeps the statistics of the data it was
+    /// pretrained on (hundreds of thousands of source transitions, against the few thousand
+    /// target transitions of the first epochs; new statistics change what the pretrained
+    /// network computes until the fit has undone it). A fresh model (`--wm none`) fits its
+    /// statistics at its first fit either way.
+    pub refit_statistics: bool,
     /// The SAC baseline: gradient updates per env step (minibatch as LIFT's).
     pub sac_updates_per_step: usize,
     /// Deterministic evaluation per epoch.
@@ -116,6 +124,7 @@ impl Default for FinetuneConfig {
             target_entropy_coef: 0.5,
             obs_noise: true,
             lagged_link_terms: false,
+            refit_statistics: true,
             sac_updates_per_step: 20,
             eval_envs: 1024,
             eval_seed: 7,

@@ -286,10 +286,12 @@ impl<C: Collector, I: Imagine, E: BatchEnv> Finetuner<C, I, E> {
     fn fit_model(&mut self) -> Result<Option<ModelFit>, FtError> {
         let Some(trainer) = self.trainer.as_mut() else { return Ok(None) };
         let data = WmData::from_transitions(vec![self.env_buffer.transitions()]);
-        let spec: Option<KnownModel> = trainer.model.spec.clone();
-        let scaling = fit_scaling(&data, &trainer.model.config, trainer.model.dims, spec.as_ref())?;
-        let dev = trainer.device.clone();
-        trainer.model.set_scaling(scaling, &dev);
+        if self.config.refit_statistics || trainer.model.scaling.is_identity() {
+            let spec: Option<KnownModel> = trainer.model.spec.clone();
+            let scaling = fit_scaling(&data, &trainer.model.config, trainer.model.dims, spec.as_ref())?;
+            let dev = trainer.device.clone();
+            trainer.model.set_scaling(scaling, &dev);
+        }
         let summary = trainer.fit(&data, |_, _| Ok(()))?;
         let mse = summary.best_holdout_mse.iter().copied().fold(f64::INFINITY, f64::min);
         Ok(Some(ModelFit { epochs: summary.epochs, holdout_mse: mse, train_windows: summary.train_windows }))

@@ -163,6 +163,16 @@ pub struct Scaling {
     pub output_std: Vec<f32>,
 }
 
+impl Scaling {
+    /// Identity statistics (zero mean, unit std): a fresh model's before its first fit
+    /// (`ft::fresh_model`).
+    pub fn is_identity(&self) -> bool {
+        let zero = |v: &[f32]| v.iter().all(|&x| x == 0.0);
+        let one = |v: &[f32]| v.iter().all(|&x| x == 1.0);
+        zero(&self.input_mean) && one(&self.input_std) && zero(&self.output_mean) && one(&self.output_std)
+    }
+}
+
 /// The networks (one per member).
 #[derive(Module, Debug)]
 pub struct WmNet {

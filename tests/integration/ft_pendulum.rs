@@ -3,6 +3,7 @@
 //! longer, damped rod.
 
 use burn::tensor::{Device, Tensor, TensorData};
+use lift::envs::BatchEnv;
 use lift::envs::pendulum::{PendulumEnv, PendulumPhysics};
 use lift::ft::Method;
 use lift::ft::pendulum::{
@@ -240,4 +241,48 @@ fn check_rollout(ctx: &lift::gpu::GpuContext, dev: Device) {
         model.predict(batch.obs.clone().to_device(&dev), batch.action.clone().to_device(&dev), true).unwrap();
     let pm = v(&p.mean);
     assert!(pm.iter().zip(&next).all(|(a, b)| (a - b).abs() < 1e-5), "{dev:?}");
+}
+
+/// `FinetuneConfig::refit_statistics`: on, the first fit replaces a pretrained model's
+/// normalization statistics with the env buffer's; off, the pretrained ones stay while the
+/// network still trains.
+#[test]
+fn a_pretrained_model_keeps_its_statistics_unless_told_to_refit_them() {
+    let Some(ctx) = crate::gpu!() else { return };
+    let dev = Device::flex();
+    let dir = crate::support::fixture("ft_pendulum");
+    let policy = dir.join("policy");
+    let target = PendulumTarget::load("pendulum-damped").unwrap().pendulum;
+    let model = pretrain_model(&dev, &check_wm_config(), &dir).unwrap();
+    for refit in [false, true] {
+        let cfg = lift::ft::FinetuneConfig {
+            epochs: 1,
+            eval_envs: 4,
+            refit_statistics: refit,
+            ..check_finetune_config()
+        };
+        let env = PendulumEnv::with_physics(ctx, 1, &target).unwrap();
+        let (learner, _) = lift::ft::start_learner(Method::Lift, &policy, env.dims(), &dev).unwrap();
+        let collector = lift::ft::collect::EnvCollector::new(ctx, env, 7).unwrap();
+        let eval = PendulumEnv::with_physics(ctx, 4, &target).unwrap();
+        let imagine = lift::ft::pendulum::PendulumImagine::new(target);
+        let mut ft = lift::ft::Finetuner::new(
+            cfg,
+            Method::Lift,
+            learner,
+            Some(model.clone()),
+            collector,
+            imagine,
+            eval,
+            200,
+            &dev,
+            None,
+        )
+        .unwrap();
+        let r = ft.run_epoch(ctx).unwrap();
+        let fitted = &ft.trainer.as_ref().expect("a model").model;
+        assert_eq!(fitted.scaling == model.scaling, !refit, "refit_statistics {refit}");
+        let fit = r.model_fit.expect("a model fit");
+        assert!(fit.epochs > 0 && fit.holdout_mse.is_finite(), "refit_statistics {refit}: {fit:?}");
+    }
 }
