@@ -278,9 +278,9 @@ pub fn run(
     };
     let out = files.path();
     let (known, step) = known_of(&rc, ctx)?;
-    let probe = rc.target.envs(ctx, 1, false)?;
-    let (dims, wm_dim) = (probe.dims(), probe.wm_dim());
-    drop(probe);
+    // The one target env: its sizes now, the collector's env later (unless a bridge collects).
+    let target_env = rc.target.envs(ctx, 1, false)?;
+    let (dims, wm_dim) = (target_env.dims(), target_env.wm_dim());
     let mut consumed = Vec::new();
     if resumed && let Some(notice) = files.recover_checkpoint().map_err(|e| field("resume", Some(out), e))? {
         progress(Progress::Notice(notice));
@@ -321,7 +321,7 @@ pub fn run(
         }
         None => {
             let seed = (rc.finetune.seed as u32 ^ 0x7a9).wrapping_add(done as u32);
-            Box::new(EnvCollector::new(ctx, rc.target.envs(ctx, 1, false)?, seed)?)
+            Box::new(EnvCollector::new(ctx, target_env, seed)?)
         }
     };
     let eval = rc.target.envs(ctx, rc.finetune.eval_envs, true)?;
