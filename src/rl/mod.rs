@@ -1,15 +1,18 @@
 //! Reinforcement learning on burn, written once against `burn::tensor::Device` (burn's wgpu
 //! backend on the simulator's device, or a CPU backend on a software adapter): SAC, its replay,
 //! normalization and training loop over any `envs::BatchEnv`, checkpoints, transition logs, and
-//! run directories (`RunDir`, `RunConfig`) and a pretraining run's lifecycle (`lifecycle`).
-//! docs/rl.md.
+//! run directories (`RunDir`, `RunConfig`) and a pretraining run's lifecycle (`lifecycle`); `gae`
+//! and `c51`, the advantage estimate and the categorical projection that PPO and FastTD3
+//! learners need (the learners are not built yet). docs/rl.md.
 
+pub mod c51;
 pub mod check;
 pub mod checkpoint;
 pub mod config;
 pub mod dist;
 mod error;
 pub mod fused;
+pub mod gae;
 pub mod host_loop;
 mod learner;
 pub mod lifecycle;
