@@ -89,16 +89,16 @@ fn pre_step(@builtin(global_invocation_id) gid: vec3<u32>) {
         ctrl[k * n + env_id] = goal;
     }
     if ((TASK_FLAGS & FLAG_PUSH) != 0u) {
-        let ps = tget_u(T_PUSH_STEP);
-        if ((ps + 1u) % tget_u(T_PUSH_INTERVAL) == 0u) {
+        let ps = task_get_u32(T_PUSH_STEP);
+        if ((ps + 1u) % task_get_u32(T_PUSH_INTERVAL) == 0u) {
             stream = 100u;
             let u = rand4();
             let theta = 2.0 * PI * u.x;
-            let m = uni(u.y, tp.push_magnitude_lo, tp.push_magnitude_hi);
-            state[si(NQ)] += m * cos(theta);
-            state[si(NQ + 1u)] += m * sin(theta);
+            let m = uniform_in(u.y, tp.push_magnitude_lo, tp.push_magnitude_hi);
+            state[env_slot(NQ)] += m * cos(theta);
+            state[env_slot(NQ + 1u)] += m * sin(theta);
         }
-        tset_u(T_PUSH_STEP, ps + 1u);
+        task_set_u32(T_PUSH_STEP, ps + 1u);
     }
 }
 
@@ -115,7 +115,7 @@ fn post_step(@builtin(global_invocation_id) gid: vec3<u32>) {
     // phase 0 scores the reached state; phase 2 resets, phase 1 observes the reset state.
     var phase = 0u;
     if ((tp.flags & FLAG_FORCE_RESET) != 0u) {
-        tset_u(T_PUSH_STEP, 0u);
+        task_set_u32(T_PUSH_STEP, 0u);
         for (var i = 0u; i < 3u; i++) {
             rdone[env_id * 3u + i] = 0.0;
         }
@@ -136,17 +136,17 @@ fn post_step(@builtin(global_invocation_id) gid: vec3<u32>) {
         var step = 0u;
         if (phase == 0u) {
             // Air time accumulates before the observation, then clears on contact.
-            let air0 = vec2<f32>(tget(T_AIR), tget(T_AIR + 1u));
+            let air0 = vec2<f32>(task_get(T_AIR), task_get(T_AIR + 1u));
             air = air0 + vec2<f32>(tp.ctrl_dt);
-            tset(T_AIR, air.x);
-            tset(T_AIR + 1u, air.y);
+            task_set(T_AIR, air.x);
+            task_set(T_AIR + 1u, air.y);
             if (VARIANT == VARIANT_SIM_FINETUNE) {
                 // Booster-Gym clock, advanced before the observation and reward.
-                tset(T_PHASE, (tget(T_PHASE) + tget(T_FREQ) * tp.ctrl_dt) % 1.0);
+                task_set(T_PHASE, (task_get(T_PHASE) + task_get(T_FREQ) * tp.ctrl_dt) % 1.0);
             }
             let term = terminated(s);
             let reward = score(s, term, air0, air);
-            step = tget_u(T_STEP) + 1u;
+            step = task_get_u32(T_STEP) + 1u;
             let trunc = !term && step >= tp.episode_length && !judging;
             done = term || trunc;
             rdone[env_id * 3u] = finite_or_zero(reward);
@@ -156,7 +156,7 @@ fn post_step(@builtin(global_invocation_id) gid: vec3<u32>) {
             // the observation before updating last_act); the finetune layout shows a_t.
             if (VARIANT == VARIANT_SIM_FINETUNE) {
                 for (var k = 0u; k < NU; k++) {
-                    tset(T_LAST_ACT + k, action(k));
+                    task_set(T_LAST_ACT + k, action(k));
                 }
             }
             obs_target = select(1u, 0u, done && !judging);
@@ -166,29 +166,29 @@ fn post_step(@builtin(global_invocation_id) gid: vec3<u32>) {
         write_observation(s, noisy);
         if (phase == 0u) {
             // Task-state updates after the observation (a finished env is reset below).
-            tset_u(T_STEP, step);
-            tset(T_AIR, air.x * (1.0 - s.contact.x));
-            tset(T_AIR + 1u, air.y * (1.0 - s.contact.y));
+            task_set_u32(T_STEP, step);
+            task_set(T_AIR, air.x * (1.0 - s.contact.x));
+            task_set(T_AIR + 1u, air.y * (1.0 - s.contact.y));
             if (VARIANT != VARIANT_SIM_FINETUNE) {
                 for (var k = 0u; k < NU; k++) {
-                    tset(T_LAST_ACT + k, action(k));
+                    task_set(T_LAST_ACT + k, action(k));
                 }
-                let f = tget(T_FREQ);
-                var ph = vec2<f32>(wrap(tget(T_PHASE) + 2.0 * PI * f * tp.ctrl_dt), wrap(tget(T_PHASE + 1u) + 2.0 * PI * f * tp.ctrl_dt));
+                let f = task_get(T_FREQ);
+                var ph = vec2<f32>(wrap(task_get(T_PHASE) + 2.0 * PI * f * tp.ctrl_dt), wrap(task_get(T_PHASE + 1u) + 2.0 * PI * f * tp.ctrl_dt));
                 let freeze = VARIANT == VARIANT_LOWDIM_JOYSTICK || tp.freeze_phase_without_command != 0u;
                 if (freeze && length(command()) <= 0.01) {
                     ph = vec2<f32>(PI, PI);
                 }
-                tset(T_PHASE, ph.x);
-                tset(T_PHASE + 1u, ph.y);
+                task_set(T_PHASE, ph.x);
+                task_set(T_PHASE + 1u, ph.y);
             }
             if (tp.resample_steps > 0u) {
-                let cs = tget_u(T_CMD_STEP) + 1u;
+                let cs = task_get_u32(T_CMD_STEP) + 1u;
                 if (cs > tp.resample_steps) {
                     sample_command();
-                    tset_u(T_CMD_STEP, 0u);
+                    task_set_u32(T_CMD_STEP, 0u);
                 } else {
-                    tset_u(T_CMD_STEP, cs);
+                    task_set_u32(T_CMD_STEP, cs);
                 }
             }
         }
@@ -198,5 +198,5 @@ fn post_step(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
         break;
     }
-    tset_u(T_COUNTER, tget_u(T_COUNTER) + 1u);
+    task_set_u32(T_COUNTER, task_get_u32(T_COUNTER) + 1u);
 }

@@ -274,84 +274,33 @@ pub fn run(adapter: &str, cmd: BenchCommand) -> Result<()> {
             plain,
             critic_layer_norm,
         } => {
-            if updates == 0 {
-                bail!("--updates must be positive");
-            }
-            let (_, mut sac) = match &preset {
-                Some(name) => lift::rl::presets::preset(name).with_context(|| {
-                    format!("--preset {name}: one of {}", lift::rl::presets::PRESETS.join(", "))
-                })?,
-                None => lift::rl::presets::preset(lift::rl::presets::for_task(&task))
-                    .with_context(|| format!("no preset for task `{task}`"))?,
+            use lift::qa::train_probe::{Nets, SacBench, sac_bench};
+            let nets = match nets {
+                None => Nets::Default,
+                Some(n) => n.parse().map_err(|e: String| anyhow::anyhow!("--nets {e}"))?,
             };
-            let paper = lift::rl::presets::preset("t1-lowdim-joystick").expect("the paper's row").1.sac;
-            let nets = nets.unwrap_or(if preset.is_some() { String::new() } else { "paper".into() });
-            let (actor, critic) = if nets.is_empty() {
-                (sac.sac.actor_hidden.clone(), sac.sac.critic_hidden.clone())
-            } else if nets == "paper" {
-                (paper.actor_hidden.clone(), paper.critic_hidden.clone())
-            } else {
-                let h = nets
-                    .split(',')
-                    .map(|x| x.trim().parse::<usize>().ok().filter(|v| *v > 0))
-                    .collect::<Option<Vec<_>>>()
-                    .with_context(|| {
-                        format!("--nets `{nets}`: expected `paper` or positive sizes like 256,256")
-                    })?;
-                (h.clone(), h)
-            };
-            let config = lift::envs::TaskConfig::preset(&task).with_context(|| format!("--task {task}"))?;
-            // The action size is the robot's actuated-joint count; the observation sizes follow.
-            let a = lift::robot::RobotModel::load(&config.robot)?.nu();
-            let (o, p, _) = config.dims_for(a);
+            let backend = backend.parse().with_context(|| format!("--backend {backend}"))?;
             let ctx = context(adapter)?;
-            let choice = backend.parse().with_context(|| format!("--backend {backend}"))?;
-            let backend = TrainBackend::resolve(choice, &ctx);
-            let device = ctx.train_device(backend)?;
-            let batch = match batch {
-                Some(b) => b,
-                None if preset.is_some() => sac.sac.batch,
-                None => 1024,
-            };
-            sac.sac.actor_hidden = actor.clone();
-            sac.sac.critic_hidden = critic.clone();
-            sac.sac.batch = batch;
-            sac.sac.fused = !plain;
-            sac.sac.critic_layer_norm |= critic_layer_norm;
-            let ops = if !plain && backend == TrainBackend::Flex { "fused" } else { "plain" };
-            let secs = lift::qa::train_probe::time_sac_updates(&device, &sac.sac, (o, p, a), warmup, updates);
-            let delay = sac.sac.policy_delay;
-            let flops = lift::rl::fused::update_flops((o, p, a), &actor, &critic, batch, delay);
+            let bench =
+                SacBench { task, preset, nets, batch, backend, updates, warmup, plain, critic_layer_norm };
+            let r = sac_bench(&ctx, &bench).map_err(super::flagged)?;
             eprintln!(
-                "{backend} ({ops}): {:.1} ms per SAC update ({:.2} updates/s), {:.3} GFLOP of products, {:.1} GFLOP/s",
-                secs * 1e3,
-                1.0 / secs,
-                flops / 1e9,
-                flops / secs / 1e9
+                "{} ({}): {:.1} ms per SAC update ({:.2} updates/s), {:.3} GFLOP of products, {:.1} GFLOP/s",
+                r.backend,
+                r.ops,
+                r.seconds_per_update * 1e3,
+                r.updates_per_second,
+                r.flops_per_update / 1e9,
+                r.gflops_per_second
             );
-            // The same products alone, in the update's threading pattern: the bound the update
-            // would reach if nothing but the products cost time.
-            let products = (ops == "fused").then(|| {
-                let s = lift::qa::train_probe::time_update_products((o, p, a), &actor, &critic, batch, delay, warmup, updates);
+            if let (Some(s), Some(g)) = (r.products_alone_seconds, r.products_alone_gflops_per_second) {
                 eprintln!(
-                    "the update's products alone: {:.1} ms ({:.1} GFLOP/s); the update runs at {:.0} % of that",
+                    "the update's products alone: {:.1} ms ({g:.1} GFLOP/s); the update runs at {:.0} % of that",
                     s * 1e3,
-                    flops / s / 1e9,
-                    100.0 * s / secs
+                    100.0 * s / r.seconds_per_update
                 );
-                s
-            });
-            let out = serde_json::json!({
-                "bench": "sac_update", "backend": backend.to_string(), "ops": ops, "adapter": ctx.summary.name,
-                "task": task, "preset": preset, "dims": {"obs": o, "privileged": p, "action": a},
-                "actor_hidden": actor, "critic_hidden": critic, "batch": batch, "updates": updates,
-                "critic_layer_norm": sac.sac.critic_layer_norm,
-                "seconds_per_update": secs, "updates_per_second": 1.0 / secs,
-                "flops_per_update": flops, "gflops_per_second": flops / secs / 1e9,
-                "products_alone_seconds": products,
-                "products_alone_gflops_per_second": products.map(|s| flops / s / 1e9),
-            });
-            println!("{}", serde_json::to_string_pretty(&out)?);
+            }
+            println!("{}", serde_json::to_string_pretty(&r)?);
             Ok(())
         }
         BenchCommand::Datapath { task, envs, steps, host_only } => {
@@ -439,15 +388,14 @@ pub fn run(adapter: &str, cmd: BenchCommand) -> Result<()> {
                 format!("--preset {preset}: one of {}", lift::rl::presets::PRESETS.join(", "))
             })?;
             let config = lift::envs::TaskConfig::preset(&task).with_context(|| format!("--task {task}"))?;
-            let a = lift::robot::RobotModel::load(&config.robot)?.nu();
-            let (o, p, _) = config.dims_for(a);
+            let dims = config.dims_for(lift::robot::RobotModel::load(&config.robot)?.nu());
             let capacity = capacity.unwrap_or(train.replay_capacity);
             let batch = train.sac.batch;
             let mut n_steps = vec![1];
             if train.n_step > 1 {
                 n_steps.push(train.n_step);
             }
-            let r = lift::qa::replay::replay((o, p, a), envs, capacity, batch, &n_steps, reps);
+            let r = lift::qa::replay::replay(dims, envs, capacity, batch, &n_steps, reps);
             let per_step = |s: f64| r.insert_s + train.updates_per_step as f64 * s;
             for &(n, s) in &r.sample_s {
                 eprintln!(

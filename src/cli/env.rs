@@ -68,7 +68,7 @@ pub fn run(adapter: &str, cmd: EnvCommand) -> Result<()> {
         EnvCommand::List => {
             for name in TASKS {
                 let c = TaskConfig::preset(name)?;
-                let (o, p, w) = c.dims();
+                let (lift::envs::Dims { obs: o, privileged: p, .. }, w) = (c.dims(), c.wm_dim());
                 println!(
                     "{name:<32} robot {:<9} actor obs {o:>3}  privileged {p:>3}  wm state {w:>2}  terrain {:?}",
                     c.robot, c.terrain

@@ -70,7 +70,7 @@ pub fn run(adapter: &str, args: RenderArgs) -> Result<()> {
                     let c = TaskConfig::preset(t).context("--task")?;
                     if c.dims() != st.dims {
                         bail!(
-                            "--task {t}: its (obs, privileged, action) sizes {:?} differ from the run's {:?}",
+                            "--task {t}: its (obs, privileged, action) sizes {} differ from the run's {}",
                             c.dims(),
                             st.dims
                         );

@@ -12,6 +12,42 @@ use crate::gpu::{GpuBuffer, GpuContext};
 
 use super::EnvError;
 
+/// The widths of a task's rows as a learner sees them: the actor's observation, the critics'
+/// privileged observation and the action. Saved as the array `[obs, privileged, action]`
+/// (checkpoints written before the type existed read the same).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(from = "[usize; 3]", into = "[usize; 3]")]
+pub struct Dims {
+    pub obs: usize,
+    pub privileged: usize,
+    pub action: usize,
+}
+
+impl Dims {
+    pub const fn new(obs: usize, privileged: usize, action: usize) -> Self {
+        Self { obs, privileged, action }
+    }
+}
+
+impl From<[usize; 3]> for Dims {
+    fn from([obs, privileged, action]: [usize; 3]) -> Self {
+        Self { obs, privileged, action }
+    }
+}
+
+impl From<Dims> for [usize; 3] {
+    fn from(d: Dims) -> Self {
+        [d.obs, d.privileged, d.action]
+    }
+}
+
+/// `(obs, privileged, action)`.
+impl std::fmt::Display for Dims {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "({}, {}, {})", self.obs, self.privileged, self.action)
+    }
+}
+
 /// One step of every env, row-major [N][dim].
 #[derive(Clone, Debug)]
 pub struct StepRows {
@@ -50,8 +86,8 @@ pub fn host_tensor(v: Vec<f32>, cols: usize, dev: &Device) -> Tensor<2> {
 }
 
 /// `StepTensors` of host rows (the host data path).
-fn tensors_of_rows(r: StepRows, dims: (usize, usize, usize), wm: usize, dev: &Device) -> StepTensors {
-    let (o, p, _) = dims;
+fn tensors_of_rows(r: StepRows, dims: Dims, wm: usize, dev: &Device) -> StepTensors {
+    let (o, p) = (dims.obs, dims.privileged);
     let n = r.reward.len();
     let mut rdone = Vec::with_capacity(3 * n);
     for e in 0..n {
@@ -74,7 +110,7 @@ pub(super) fn host_current_tensors<E: BatchEnv + ?Sized>(
     ctx: &GpuContext,
     dev: &Device,
 ) -> Result<(Tensor<2>, Tensor<2>, Option<Tensor<2>>), EnvError> {
-    let (o, p, _) = env.dims();
+    let Dims { obs: o, privileged: p, .. } = env.dims();
     let (obs, privileged) = env.current(ctx)?;
     let wm = env.wm_dim();
     let wm_t = if wm > 0 { Some(host_tensor(env.current_wm(ctx)?, wm, dev)) } else { None };
@@ -128,8 +164,8 @@ pub trait BatchEnv {
     /// Put a snapshot of an env of the same task, settings and env count back.
     fn restore(&mut self, ctx: &GpuContext, snap: &EnvSnapshot) -> Result<(), EnvError>;
     fn num_envs(&self) -> usize;
-    /// (actor observation, privileged observation, action) sizes.
-    fn dims(&self) -> (usize, usize, usize);
+    /// The widths of its rows.
+    fn dims(&self) -> Dims;
     /// Size of the task's world-model state (0: none).
     fn wm_dim(&self) -> usize {
         0
@@ -180,7 +216,7 @@ impl<E: BatchEnv + ?Sized> BatchEnv for Box<E> {
     fn num_envs(&self) -> usize {
         (**self).num_envs()
     }
-    fn dims(&self) -> (usize, usize, usize) {
+    fn dims(&self) -> Dims {
         (**self).dims()
     }
     fn wm_dim(&self) -> usize {

@@ -27,7 +27,7 @@ pub mod variant;
 mod vec_env;
 mod vec_env_batch;
 
-pub use batch::{BatchEnv, EnvSnapshot, StepRows, StepTensors, columns, host_tensor};
+pub use batch::{BatchEnv, Dims, EnvSnapshot, StepRows, StepTensors, columns, host_tensor};
 pub use task::{
     CommandMode, GeomShape, PLAYGROUND_TERMS, PlaygroundConfig, REWARD_TERMS, SensorGeom, TASKS, TaskConfig,
     Termination, TerrainKind, Variant,

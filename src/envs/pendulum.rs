@@ -136,8 +136,8 @@ impl PendulumEnv {
     pub const WORKGROUP_SIZE: u32 = 64;
     pub const SHADER: &'static str = "envs/pendulum.wgsl";
     pub const OBS: usize = 3;
-    /// (actor obs, privileged obs, action) sizes.
-    pub const DIMS: (usize, usize, usize) = (Self::OBS, Self::OBS, 1);
+    /// Its rows' widths: the actor and the critics see the same observation.
+    pub const DIMS: super::Dims = super::Dims::new(Self::OBS, Self::OBS, 1);
 
     pub fn info() -> KernelInfo {
         KernelInfo { shader: Self::SHADER, entry: "step", workgroup_size: [Self::WORKGROUP_SIZE, 1, 1] }
@@ -295,7 +295,7 @@ impl BatchEnv for PendulumEnv {
         self.num_envs
     }
 
-    fn dims(&self) -> (usize, usize, usize) {
+    fn dims(&self) -> super::Dims {
         Self::DIMS
     }
 

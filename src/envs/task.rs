@@ -595,11 +595,17 @@ impl TaskConfig {
         }
     }
 
-    /// Observation sizes (actor, privileged, world-model state) for a robot with `nu` actuated
-    /// joints (the low-dim layouts are for 12), from the layout tables (`envs::layout`).
-    pub fn dims_for(&self, nu: usize) -> (usize, usize, usize) {
-        let [a, p, w] = super::layout::layouts(self.variant, nu);
-        (a.dim(), p.dim(), w.dim())
+    /// The rows' widths for a robot with `nu` actuated joints (the low-dim layouts are for 12),
+    /// from the layout tables (`envs::layout`).
+    pub fn dims_for(&self, nu: usize) -> super::Dims {
+        let [a, p, _] = super::layout::layouts(self.variant, nu);
+        super::Dims::new(a.dim(), p.dim(), nu)
+    }
+
+    /// The width of the world-model state row for a robot with `nu` actuated joints.
+    pub fn wm_dim_for(&self, nu: usize) -> usize {
+        let [_, _, w] = super::layout::layouts(self.variant, nu);
+        w.dim()
     }
 
     /// Actuated joints of the task's own robot (T1 23-DoF, G1 29-DoF, the 12-DoF T1 otherwise).
@@ -611,9 +617,14 @@ impl TaskConfig {
         }
     }
 
-    /// Observation sizes for the task's own robot (T1 23-DoF: 85/180, G1 29-DoF: 103/216).
-    pub fn dims(&self) -> (usize, usize, usize) {
+    /// The rows' widths for the task's own robot (T1 23-DoF: 85/180, G1 29-DoF: 103/216).
+    pub fn dims(&self) -> super::Dims {
         self.dims_for(self.robot_nu())
+    }
+
+    /// The world-model state width for the task's own robot.
+    pub fn wm_dim(&self) -> usize {
+        self.wm_dim_for(self.robot_nu())
     }
 
     /// The names of the per-term buffer's entries.

@@ -115,7 +115,8 @@ impl VecEnv {
         let params =
             task_params(&config, &model, &terrain, num_envs, sim_config.ctrl_dt(), sim_config.gravity)?;
         let sim = Simulator::new(ctx, model.clone(), sim_config, terrain, num_envs)?;
-        let (obs_dim, priv_dim, wm_dim) = config.dims_for(model.nu());
+        let super::Dims { obs: obs_dim, privileged: priv_dim, .. } = config.dims_for(model.nu());
+        let wm_dim = config.wm_dim_for(model.nu());
         let row = obs_dim + priv_dim + wm_dim;
         let n = num_envs;
         let nu = model.nu();

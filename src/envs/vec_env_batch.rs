@@ -36,8 +36,8 @@ impl BatchEnv for VecEnv {
         )
     }
 
-    fn dims(&self) -> (usize, usize, usize) {
-        (self.obs_dim, self.priv_dim, self.nu())
+    fn dims(&self) -> super::Dims {
+        super::Dims::new(self.obs_dim, self.priv_dim, self.nu())
     }
 
     fn wm_dim(&self) -> usize {

@@ -318,7 +318,7 @@ mod tests {
         dev.seed(5);
         let mut cfg = crate::rl::SacConfig::tiny();
         cfg.actor_hidden = vec![16, 8];
-        let mut learner = Learner::new(cfg, (5, 6, 2), &dev, true);
+        let mut learner = Learner::new(cfg, crate::envs::Dims::new(5, 6, 2), &dev, true);
         let rows: Vec<f32> = (0..40).map(|i| ((i * 37 % 11) as f32 - 5.0) * 0.7).collect();
         learner.obs_norm.update(crate::envs::host_tensor(rows.clone(), 5, &dev));
         let want = learner.act(rows.clone(), 5, false);
@@ -337,7 +337,7 @@ mod tests {
     #[test]
     fn the_graph_wires_every_node_input_to_an_earlier_output_or_initializer() {
         let dev = Device::flex();
-        let learner = Learner::new(crate::rl::SacConfig::tiny(), (4, 4, 3), &dev, true);
+        let learner = Learner::new(crate::rl::SacConfig::tiny(), crate::envs::Dims::new(4, 4, 3), &dev, true);
         let model = Policy::of(&learner).onnx(&[("task".into(), "x".into())], "doc");
         let g = model.graph.unwrap();
         let mut known: std::collections::HashSet<String> =

@@ -61,7 +61,7 @@ pub fn publish(
     dims: RowDims,
 ) -> Result<(), FtError> {
     let rel = format!("policy/{version:06}");
-    let st = checkpoint::state(task, (dims.obs, dims.privileged, dims.action), train, epoch, 0);
+    let st = checkpoint::state(task, dims.learner(), train, epoch, 0);
     checkpoint::save(&dir.join(&rel), learner, &st).map_err(crate::rl::RlError::from)?;
     let rec = PolicyRecord { format: POLICY_FORMAT.into(), version, epoch, dir: rel };
     let path = dir.join("policy.json");
@@ -291,12 +291,8 @@ pub fn play<C: Collector>(
         loop {
             match current_policy(dir)? {
                 Some(rec) if loaded.as_ref().is_none_or(|(v, _)| *v != rec.version) => {
-                    let (l, _) = checkpoint::load(
-                        &dir.join(&rec.dir),
-                        (dims.obs, dims.privileged, dims.action),
-                        device,
-                    )
-                    .map_err(crate::rl::RlError::from)?;
+                    let (l, _) = checkpoint::load(&dir.join(&rec.dir), dims.learner(), device)
+                        .map_err(crate::rl::RlError::from)?;
                     loaded = Some((rec.version, l));
                     break;
                 }

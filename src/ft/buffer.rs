@@ -42,13 +42,24 @@ impl RealRow {
     }
 }
 
-/// (actor observation, privileged observation, action) sizes and the world-model state size.
+/// The learner's row widths (`envs::Dims`) and the world-model state's width.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct RowDims {
     pub obs: usize,
     pub privileged: usize,
     pub action: usize,
     pub wm: usize,
+}
+
+impl RowDims {
+    pub fn of(dims: crate::envs::Dims, wm: usize) -> Self {
+        Self { obs: dims.obs, privileged: dims.privileged, action: dims.action, wm }
+    }
+
+    /// The widths the learner sees (without the world-model state).
+    pub fn learner(&self) -> crate::envs::Dims {
+        crate::envs::Dims::new(self.obs, self.privileged, self.action)
+    }
 }
 
 pub struct EnvBuffer {

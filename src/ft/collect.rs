@@ -84,8 +84,7 @@ impl<E: BatchEnv> EnvCollector<E> {
 
 impl<E: BatchEnv> Collector for EnvCollector<E> {
     fn dims(&self) -> RowDims {
-        let (o, p, a) = self.env.dims();
-        RowDims { obs: o, privileged: p, action: a, wm: self.env.wm_dim() }
+        RowDims::of(self.env.dims(), self.env.wm_dim())
     }
 
     fn collect(
@@ -95,7 +94,7 @@ impl<E: BatchEnv> Collector for EnvCollector<E> {
         steps: usize,
         stochastic: bool,
     ) -> Result<Vec<RealRow>, FtError> {
-        let (o, _, _) = self.env.dims();
+        let o = self.env.dims().obs;
         let mut out = Vec::with_capacity(steps);
         for _ in 0..steps {
             let action = learner.act(self.obs.clone(), o, stochastic);

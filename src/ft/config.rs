@@ -77,6 +77,9 @@ pub struct FinetuneConfig {
     /// σ-noise on the actor's observation of imagined states (docs/finetune.md, "Imagination
     /// rollouts").
     pub obs_noise: bool,
+    /// The noise's standard deviation as a multiple of the predicted σ (1: the released rule;
+    /// smaller values keep the policy's inputs closer to the model's mean prediction).
+    pub obs_noise_scale: f64,
     /// Score the link terms of imagined transitions (contacts, feet, trunk height: `ft::judge::
     /// LINK_TERMS`) at the state they start from, as the released code's world model does (a
     /// one-step lag); off: every term at the predicted state.
@@ -123,6 +126,7 @@ impl Default for FinetuneConfig {
             lr_alpha: 3e-4,
             target_entropy_coef: 0.5,
             obs_noise: true,
+            obs_noise_scale: 1.0,
             lagged_link_terms: false,
             refit_statistics: true,
             sac_updates_per_step: 20,
@@ -183,6 +187,9 @@ impl FinetuneConfig {
             if !(v.is_finite() && v > 0.0) {
                 return bad(f, "must be finite and > 0");
             }
+        }
+        if !(self.obs_noise_scale.is_finite() && self.obs_noise_scale >= 0.0) {
+            return bad("obs_noise_scale", "must be finite and >= 0");
         }
         if !(0.0..=1.0).contains(&self.gamma) {
             return bad("gamma", "must be in [0, 1]");

@@ -313,7 +313,7 @@ pub fn run(
     }
     let collector: Box<dyn Collector> = match &rc.bridge {
         Some(dir) => {
-            let rows = RowDims { obs: dims.0, privileged: dims.1, action: dims.2, wm: wm_dim };
+            let rows = RowDims::of(dims, wm_dim);
             let timeout = Duration::from_secs_f64(rc.bridge_timeout_s.max(0.0));
             let b = Bridge::new(dir, &rc.task, rows, consumed, timeout)
                 .map_err(|e| field("bridge", Some(dir), e))?;

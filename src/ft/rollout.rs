@@ -76,7 +76,8 @@ fn pick(keep: &Tensor<2, Bool>, x: Tensor<2>, other: Tensor<2>) -> Tensor<2> {
 
 /// Roll `model` (prediction on `plain`, the training device's plain device) for `horizon`
 /// steps from `starts` (world-model state, actor observation, privileged observation rows on
-/// the learner's device) with the learner's stochastic actor. Returns the finite transitions
+/// the learner's device) with the learner's stochastic actor; the actor's next observation gets
+/// `obs_noise` × the predicted σ of Gaussian noise (0: none). Returns the finite transitions
 /// (rows of step 0 first; None if none is) and what happened.
 #[allow(clippy::too_many_arguments)]
 pub fn rollout<I: Imagine>(
@@ -87,7 +88,7 @@ pub fn rollout<I: Imagine>(
     task: &mut I,
     starts: (Tensor<2>, Tensor<2>, Tensor<2>),
     horizon: usize,
-    obs_noise: bool,
+    obs_noise: f64,
 ) -> Result<(Option<Batch>, RolloutStats), FtError> {
     let dev = learner.sac.device.clone();
     let (s0, o0, p0) = starts;
@@ -105,8 +106,8 @@ pub fn rollout<I: Imagine>(
         // hide behind that.
         let fin = finite_rows(&next);
         finite.push(fin.clone().float());
-        let nobs = if obs_noise {
-            let std = task.obs_std(pred.logvar.mul_scalar(0.5).exp().to_device(&dev));
+        let nobs = if obs_noise > 0.0 {
+            let std = task.obs_std(pred.logvar.mul_scalar(0.5).exp().to_device(&dev)).mul_scalar(obs_noise);
             let m = std.clone().mean();
             noise_std = Some(match noise_std {
                 None => m,

@@ -134,7 +134,8 @@ impl<C: Collector, I: Imagine, E: BatchEnv> Finetuner<C, I, E> {
             )));
         }
         let dims = collector.dims();
-        let (o, p, a) = eval_env.dims();
+        let eval_dims = eval_env.dims();
+        let crate::envs::Dims { obs: o, privileged: p, action: a } = eval_dims;
         if (dims.obs, dims.privileged, dims.action) != (o, p, a) {
             return Err(FtError::Config("the evaluation env's sizes differ from the target's".into()));
         }
@@ -180,7 +181,7 @@ impl<C: Collector, I: Imagine, E: BatchEnv> Finetuner<C, I, E> {
         learner.sac.device.seed(config.seed.wrapping_add(epoch as u64));
         let trainer = model.map(|m| Trainer::new(m, plain));
         let cap = if method.uses_model() { config.model_capacity(epoch) } else { config.env_buffer };
-        let replay = Replay::new(cap, (o, p, a), &learner.sac.device);
+        let replay = Replay::new(cap, eval_dims, &learner.sac.device);
         let mut ft = Self {
             env_buffer,
             rng,
@@ -332,7 +333,7 @@ impl<C: Collector, I: Imagine, E: BatchEnv> Finetuner<C, I, E> {
                 &mut self.imagine,
                 starts,
                 h,
-                cfg.obs_noise,
+                if cfg.obs_noise { cfg.obs_noise_scale } else { 0.0 },
             )?;
             total.rows += st.rows;
             total.nonfinite += st.nonfinite;
@@ -442,7 +443,7 @@ pub fn fresh_model(
 pub fn start_learner(
     method: Method,
     policy_dir: &std::path::Path,
-    dims: (usize, usize, usize),
+    dims: crate::envs::Dims,
     device: &Device,
 ) -> Result<(Learner, crate::rl::TrainConfig), FtError> {
     let st = crate::rl::checkpoint::read_state(policy_dir).map_err(crate::rl::RlError::from)?;

@@ -140,7 +140,7 @@ pub fn save(
     let mut train = train.clone();
     train.sac = learner.sac.config.clone();
     let d = buffer.dims;
-    let st = checkpoint::state(task, (d.obs, d.privileged, d.action), &train, epochs_done, buffer.pushed);
+    let st = checkpoint::state(task, d.learner(), &train, epochs_done, buffer.pushed);
     checkpoint::save(&tmp.join("policy"), learner, &st).map_err(crate::rl::RlError::from)?;
     if let Some(m) = model {
         crate::wm::checkpoint::save(&tmp.join("wm"), task, m, epochs_done)?;
@@ -195,8 +195,8 @@ pub fn load(run: &Path, known: Option<KnownModel>, device: &Device) -> Result<Re
     let st = read_state(run)?;
     let dir = checkpoint_dir(run);
     let d = st.dims;
-    let (learner, _) = checkpoint::load(&dir.join("policy"), (d.obs, d.privileged, d.action), device)
-        .map_err(crate::rl::RlError::from)?;
+    let (learner, _) =
+        checkpoint::load(&dir.join("policy"), d.learner(), device).map_err(crate::rl::RlError::from)?;
     let model = if st.has_model {
         let (m, _) = crate::wm::checkpoint::load(&dir.join("wm"), known, device)?;
         Some(m)

@@ -13,7 +13,7 @@ use crate::rl::nstep::NStep;
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct ReplayBench {
     /// Observation, privileged and action widths.
-    pub dims: (usize, usize, usize),
+    pub dims: crate::envs::Dims,
     pub envs: usize,
     pub capacity: usize,
     pub batch: usize,
@@ -39,14 +39,14 @@ const EPISODE_STEPS: usize = 100;
 /// last step and fresh rows after it; values are standard normal draws from `rng`. The
 /// per-step insert times of the last `timed` steps are returned too.
 pub fn synthetic_ring(
-    dims: (usize, usize, usize),
+    dims: crate::envs::Dims,
     envs: usize,
     capacity: usize,
     steps: usize,
     timed: usize,
     rng: &mut HostRng,
 ) -> (HostReplay, Vec<f64>) {
-    let (o, p, a) = dims;
+    let crate::envs::Dims { obs: o, privileged: p, action: a } = dims;
     let mut ring = HostReplay::new(capacity, dims);
     let (mut obs, mut privileged) = (vec![0.0f32; envs * o], vec![0.0f32; envs * p]);
     rng.normals(&mut obs);
@@ -83,7 +83,7 @@ pub fn synthetic_ring(
 /// then time `reps` inserts (the ring's last steps, overwriting its oldest rows) and `reps`
 /// samples of `batch` rows for each n in `n_steps` (γ 0.97).
 pub fn replay(
-    dims: (usize, usize, usize),
+    dims: crate::envs::Dims,
     envs: usize,
     capacity: usize,
     batch: usize,
@@ -131,7 +131,8 @@ mod tests {
     fn the_synthetic_rings_episodes_continue_as_training_writes_them() {
         let (envs, steps, gamma) = (4, 250, 0.97f32);
         let mut rng = HostRng::new(3);
-        let (ring, _) = synthetic_ring((3, 4, 2), envs, envs * steps, steps, 0, &mut rng);
+        let (ring, _) =
+            synthetic_ring(crate::envs::Dims::new(3, 4, 2), envs, envs * steps, steps, 0, &mut rng);
         let one = NStep { n: 1, envs, gamma };
         let three = NStep { n: 3, envs, gamma };
         let mut checked = [0usize; 2];

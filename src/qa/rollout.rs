@@ -42,7 +42,7 @@ pub fn bench_rollout(
     check_sizes(starts, horizon, reps, model_hidden)?;
     let sac = PendulumRun::default().train.sac;
     let actor_hidden = sac.actor_hidden.clone();
-    let learner = Learner::new(sac, (3, 3, 1), device, false);
+    let learner = Learner::new(sac, crate::envs::Dims::new(3, 3, 1), device, false);
     let mut cfg = check_wm_config();
     cfg.hidden = model_hidden.to_vec();
     cfg.l2 = vec![5e-5; model_hidden.len() + 1];
@@ -95,7 +95,7 @@ fn time_rollouts<I: crate::ft::Imagine>(
     let mut times = Vec::with_capacity(reps);
     for k in 0..warmup + reps {
         let t = Instant::now();
-        let (batch, _) = rollout(ctx, model, device, learner, task, starts.clone(), horizon, true)?;
+        let (batch, _) = rollout(ctx, model, device, learner, task, starts.clone(), horizon, 1.0)?;
         // Wait for the device: read one value of the result.
         if let Some(b) = batch {
             let _ = b.reward.narrow(0, 0, 1).into_data();

@@ -59,13 +59,13 @@ pub fn time_updates(
 pub fn time_sac_updates(
     device: &Device,
     config: &crate::rl::SacConfig,
-    dims: (usize, usize, usize),
+    dims: crate::envs::Dims,
     warmup: usize,
     updates: usize,
 ) -> f64 {
     use crate::rl::replay::Batch;
     use crate::rl::sac::Sac;
-    let (o, p, a) = dims;
+    let crate::envs::Dims { obs: o, privileged: p, action: a } = dims;
     let mut sac = Sac::new(config.clone(), o, p, a, device);
     let dev = sac.device.clone();
     let b = config.batch;
@@ -101,7 +101,7 @@ pub fn time_sac_updates(
 /// a `policy_delay` of d the actor's step (its forward at the observations, the critics at its
 /// actions, its backward) runs in every d-th round only, as in the update.
 pub fn time_update_products(
-    dims: (usize, usize, usize),
+    dims: crate::envs::Dims,
     actor_hidden: &[usize],
     critic_hidden: &[usize],
     rows: usize,
@@ -110,7 +110,7 @@ pub fn time_update_products(
     reps: usize,
 ) -> f64 {
     use crate::nn::host::{Threads, matmul};
-    let (o, p, a) = dims;
+    let crate::envs::Dims { obs: o, privileged: p, action: a } = dims;
     let chain = |input: usize, hidden: &[usize], out: usize| -> Vec<usize> {
         std::iter::once(input).chain(hidden.iter().copied()).chain(std::iter::once(out)).collect()
     };
@@ -174,4 +174,161 @@ pub fn time_update_products(
         once(i % d == 0);
     }
     t0.elapsed().as_secs_f64() / reps.max(1) as f64
+}
+
+/// The networks `sac_bench` times.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Nets {
+    /// The preset's own with a preset; the paper's without one.
+    Default,
+    /// The paper's T1 networks (actor 512-256-128, critics 1024-512-256: `rl::presets`).
+    Paper,
+    /// The same hidden sizes for the actor and the critics.
+    Hidden(Vec<usize>),
+}
+
+impl std::str::FromStr for Nets {
+    type Err = String;
+    /// `paper` or comma-separated positive sizes (`256,256`).
+    fn from_str(s: &str) -> Result<Self, String> {
+        if s.trim() == "paper" {
+            return Ok(Self::Paper);
+        }
+        s.split(',')
+            .map(|x| x.trim().parse::<usize>().ok().filter(|v| *v > 0))
+            .collect::<Option<Vec<_>>>()
+            .map(Self::Hidden)
+            .ok_or_else(|| format!("`{s}`: expected `paper` or positive sizes like 256,256"))
+    }
+}
+
+/// One timing of the full SAC update (`lift bench sac`): a task's row widths, a preset's
+/// networks, batch and SAC settings (or the task's own preset with the paper's networks at
+/// batch 1,024), on a backend.
+#[derive(Clone, Debug)]
+pub struct SacBench {
+    pub task: String,
+    pub preset: Option<String>,
+    pub nets: Nets,
+    /// Minibatch rows (None: the preset's with a preset, 1,024 without).
+    pub batch: Option<usize>,
+    pub backend: crate::gpu::TrainBackendChoice,
+    pub updates: usize,
+    pub warmup: usize,
+    /// burn's autodiff and AdamW instead of the fused host path (other backends are plain).
+    pub plain: bool,
+    /// Layer-normalized critics whatever the preset says.
+    pub critic_layer_norm: bool,
+}
+
+/// What `sac_bench` measured (the JSON `lift bench sac` prints).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct SacBenchReport {
+    pub bench: &'static str,
+    pub backend: String,
+    /// `fused` or `plain`.
+    pub ops: &'static str,
+    pub adapter: String,
+    pub task: String,
+    pub preset: Option<String>,
+    /// `{"obs", "privileged", "action"}`.
+    #[serde(serialize_with = "dims_object")]
+    pub dims: crate::envs::Dims,
+    pub actor_hidden: Vec<usize>,
+    pub critic_hidden: Vec<usize>,
+    pub batch: usize,
+    pub updates: usize,
+    pub critic_layer_norm: bool,
+    pub policy_delay: usize,
+    pub seconds_per_update: f64,
+    pub updates_per_second: f64,
+    /// The update's matrix products (`rl::fused::update_flops`).
+    pub flops_per_update: f64,
+    pub gflops_per_second: f64,
+    /// The same products alone in the update's threading pattern (fused path only): the bound
+    /// the update would reach if nothing but the products cost time.
+    pub products_alone_seconds: Option<f64>,
+    pub products_alone_gflops_per_second: Option<f64>,
+}
+
+fn dims_object<S: serde::Serializer>(d: &crate::envs::Dims, s: S) -> Result<S::Ok, S::Error> {
+    use serde::ser::SerializeMap;
+    let mut m = s.serialize_map(Some(3))?;
+    m.serialize_entry("obs", &d.obs)?;
+    m.serialize_entry("privileged", &d.privileged)?;
+    m.serialize_entry("action", &d.action)?;
+    m.end()
+}
+
+/// Time `b` on `ctx`'s training device. Errors name the request's field at fault.
+pub fn sac_bench(
+    ctx: &crate::gpu::GpuContext,
+    b: &SacBench,
+) -> Result<SacBenchReport, crate::io::FieldError> {
+    use crate::rl::presets;
+    let field = |field: &'static str, value: &str, what: String| crate::io::FieldError {
+        field,
+        value: Some(value.to_string()),
+        what,
+    };
+    if b.updates == 0 {
+        return Err(field("updates", "0", "must be positive".into()));
+    }
+    let (_, mut train) = match &b.preset {
+        Some(name) => presets::preset(name)
+            .ok_or_else(|| field("preset", name, format!("one of {}", presets::PRESETS.join(", "))))?,
+        None => presets::preset(presets::for_task(&b.task))
+            .ok_or_else(|| field("task", &b.task, "no preset for this task".into()))?,
+    };
+    let paper = presets::preset("t1-lowdim-joystick").expect("the paper's row").1.sac;
+    let (actor, critic) = match (&b.nets, &b.preset) {
+        (Nets::Default, Some(_)) => (train.sac.actor_hidden.clone(), train.sac.critic_hidden.clone()),
+        (Nets::Default, None) | (Nets::Paper, _) => (paper.actor_hidden.clone(), paper.critic_hidden.clone()),
+        (Nets::Hidden(h), _) => (h.clone(), h.clone()),
+    };
+    let config =
+        crate::envs::TaskConfig::preset(&b.task).map_err(|e| field("task", &b.task, e.to_string()))?;
+    // The action size is the robot's actuated-joint count; the observation sizes follow.
+    let robot =
+        crate::robot::RobotModel::load(&config.robot).map_err(|e| field("task", &b.task, e.to_string()))?;
+    let dims = config.dims_for(robot.nu());
+    let backend = crate::gpu::TrainBackend::resolve(b.backend, ctx);
+    let device =
+        ctx.train_device(backend).map_err(|e| field("backend", &backend.to_string(), e.to_string()))?;
+    let batch = b.batch.unwrap_or(if b.preset.is_some() { train.sac.batch } else { 1024 });
+    if batch == 0 {
+        return Err(field("batch", "0", "must be positive".into()));
+    }
+    train.sac.actor_hidden = actor.clone();
+    train.sac.critic_hidden = critic.clone();
+    train.sac.batch = batch;
+    train.sac.fused = !b.plain;
+    train.sac.critic_layer_norm |= b.critic_layer_norm;
+    let fused = !b.plain && backend == crate::gpu::TrainBackend::Flex;
+    let secs = time_sac_updates(&device, &train.sac, dims, b.warmup, b.updates);
+    let delay = train.sac.policy_delay;
+    let flops = crate::rl::fused::update_flops(dims, &actor, &critic, batch, delay);
+    let products =
+        fused.then(|| time_update_products(dims, &actor, &critic, batch, delay, b.warmup, b.updates));
+    Ok(SacBenchReport {
+        bench: "sac_update",
+        backend: backend.to_string(),
+        ops: if fused { "fused" } else { "plain" },
+        adapter: ctx.summary.name.clone(),
+        task: b.task.clone(),
+        preset: b.preset.clone(),
+        dims,
+        actor_hidden: actor,
+        critic_hidden: critic,
+        batch,
+        updates: b.updates,
+        critic_layer_norm: train.sac.critic_layer_norm,
+        policy_delay: delay,
+        seconds_per_update: secs,
+        updates_per_second: 1.0 / secs,
+        flops_per_update: flops,
+        gflops_per_second: flops / secs / 1e9,
+        products_alone_seconds: products,
+        products_alone_gflops_per_second: products.map(|s| flops / s / 1e9),
+    })
 }

@@ -543,7 +543,7 @@ pub fn record(ctx: &GpuContext, spec: &RolloutSpec, policy: Policy<'_>) -> Resul
     };
     // Driven through the env's public API only: the rows to act on, one batched step, the
     // simulator's positions to draw.
-    let (nu, obs_dim) = (env.nu(), env.dims().0);
+    let (nu, obs_dim) = (env.nu(), env.dims().obs);
     let (mut obs, _) = env.current(ctx)?;
     for t in 0..=spec.steps {
         if t > 0 {

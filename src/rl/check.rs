@@ -46,7 +46,8 @@ pub fn learn_pendulum(
 ) -> Result<PendulumReport, RlError> {
     let t0 = std::time::Instant::now();
     let mut env = PendulumEnv::new(ctx, run.envs)?;
-    let mut learner = Learner::new(run.train.sac.clone(), (3, 3, 1), device, run.train.normalize);
+    let mut learner =
+        Learner::new(run.train.sac.clone(), crate::envs::Dims::new(3, 3, 1), device, run.train.normalize);
     let mut last = Losses::default();
     train(
         ctx,

@@ -51,7 +51,7 @@ pub struct CheckpointState {
     pub format: String,
     pub task: String,
     /// (actor obs, privileged obs, action) sizes.
-    pub dims: (usize, usize, usize),
+    pub dims: crate::envs::Dims,
     pub iterations_done: usize,
     pub env_steps: usize,
     pub updates: u64,
@@ -122,7 +122,7 @@ fn save_exact(dir: &Path, e: &Exact) -> Result<(), CheckpointError> {
 /// saved without `--checkpoint-replay`); every file is checked and named when wrong.
 pub fn load_exact(
     run_dir: &Path,
-    dims: (usize, usize, usize),
+    dims: crate::envs::Dims,
     device: &Device,
 ) -> Result<Option<Exact>, CheckpointError> {
     let dir = run_dir.join("checkpoint");
@@ -241,7 +241,7 @@ pub fn load_saved(run_dir: &Path, device: &Device) -> Result<(Learner, Checkpoin
 /// Load the checkpoint of `run_dir` into a learner for a task of `dims` on `device`.
 pub fn load(
     run_dir: &Path,
-    dims: (usize, usize, usize),
+    dims: crate::envs::Dims,
     device: &Device,
 ) -> Result<(Learner, CheckpointState), CheckpointError> {
     let dir = run_dir.join("checkpoint");
@@ -250,7 +250,7 @@ pub fn load(
     if st.dims != dims {
         return Err(bad(
             &state_path,
-            format!("saved for (obs, privileged, action) = {:?}, the task has {dims:?}", st.dims),
+            format!("saved for (obs, privileged, action) = {}, the task has {dims}", st.dims),
         ));
     }
     let mut learner = Learner::new(st.config.sac.clone(), dims, device, st.config.normalize);
@@ -277,15 +277,15 @@ pub fn load(
         }
         Ok(RunningNorm::from_host(n.0, n.1.clone(), n.2.clone(), &dev))
     };
-    learner.obs_norm = norm(&st.obs_norm, dims.0, "observation")?;
-    learner.priv_norm = norm(&st.priv_norm, dims.1, "privileged")?;
+    learner.obs_norm = norm(&st.obs_norm, dims.obs, "observation")?;
+    learner.priv_norm = norm(&st.priv_norm, dims.privileged, "privileged")?;
     Ok((learner, st))
 }
 
 /// A fresh state record for `save` (tensor parts are filled in by `save`).
 pub fn state(
     task: &str,
-    dims: (usize, usize, usize),
+    dims: crate::envs::Dims,
     config: &TrainConfig,
     iterations_done: usize,
     env_steps: usize,
@@ -343,7 +343,7 @@ mod tests {
     fn a_resumed_learner_continues_exactly_where_the_saved_one_was() {
         let _rng = crate::rl::TEST_RNG.lock().unwrap_or_else(|e| e.into_inner());
         let dev = Device::flex();
-        let dims = (3, 4, 1);
+        let dims = crate::envs::Dims::new(3, 4, 1);
         let mut a = Learner::new(config().sac, dims, &dev, true);
         let adev = a.sac.device.clone();
         for _ in 0..5 {
@@ -386,7 +386,7 @@ mod tests {
         let gap = xa.iter().zip(&xc).map(|(p, q)| (p - q).abs()).fold(0.0f32, f32::max);
         assert!(gap > 1e-5, "fresh optimizers gave the same step ({gap}): the test cannot tell");
         // Mismatched and corrupt checkpoints are errors that name the file.
-        let e = load(&dir, (3, 5, 1), &dev).err().unwrap().to_string();
+        let e = load(&dir, crate::envs::Dims::new(3, 5, 1), &dev).err().unwrap().to_string();
         assert!(e.contains("state.json") && e.contains("(3, 4, 1)"), "{e}");
         std::fs::write(dir.join("checkpoint/critic.bpk"), b"not a burnpack").unwrap();
         let e = load(&dir, dims, &dev).err().unwrap().to_string();

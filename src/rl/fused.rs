@@ -176,13 +176,13 @@ fn critic_step(
 
 impl FusedSac {
     pub fn new(
-        dims: (usize, usize, usize),
+        dims: crate::envs::Dims,
         actor: HostMlp,
         critic: [HostMlp; 2],
         target: [HostMlp; 2],
         log_alpha: f32,
     ) -> Self {
-        let (obs_dim, priv_dim, act_dim) = dims;
+        let crate::envs::Dims { obs: obs_dim, privileged: priv_dim, action: act_dim } = dims;
         assert_eq!(actor.sizes[0], obs_dim, "FusedSac: actor input");
         assert_eq!(actor.outputs(), 2 * act_dim, "FusedSac: actor output");
         for c in critic.iter().chain(&target) {
@@ -368,13 +368,13 @@ impl FusedSac {
 /// only at the first layer), and the actor's backward. With a `policy_delay` of d the actor's
 /// part runs on every d-th update only: the count is the mean over d updates.
 pub fn update_flops(
-    dims: (usize, usize, usize),
+    dims: crate::envs::Dims,
     actor_hidden: &[usize],
     critic_hidden: &[usize],
     rows: usize,
     policy_delay: usize,
 ) -> f64 {
-    let (o, p, a) = dims;
+    let crate::envs::Dims { obs: o, privileged: p, action: a } = dims;
     let sizes = |input: usize, hidden: &[usize], out: usize| -> Vec<usize> {
         std::iter::once(input).chain(hidden.iter().copied()).chain(std::iter::once(out)).collect()
     };

@@ -93,18 +93,18 @@ pub struct HostReplay {
     pub capacity: usize,
     pub len: usize,
     pub pos: usize,
-    dims: (usize, usize, usize),
+    dims: crate::envs::Dims,
     /// obs, privileged, action, reward, next obs, next privileged, terminated.
     fields: [Vec<f32>; 7],
 }
 
 impl HostReplay {
-    fn widths(dims: (usize, usize, usize)) -> [usize; 7] {
-        let (o, p, a) = dims;
+    fn widths(dims: crate::envs::Dims) -> [usize; 7] {
+        let crate::envs::Dims { obs: o, privileged: p, action: a } = dims;
         [o, p, a, 1, o, p, 1]
     }
 
-    pub fn new(capacity: usize, dims: (usize, usize, usize)) -> Self {
+    pub fn new(capacity: usize, dims: crate::envs::Dims) -> Self {
         assert!(capacity > 0, "replay capacity must be >= 1");
         let fields = Self::widths(dims).map(|w| vec![0.0f32; capacity * w]);
         Self { capacity, len: 0, pos: 0, dims, fields }
@@ -112,7 +112,11 @@ impl HostReplay {
 
     /// The ring of a tensor replay (an exact checkpoint's).
     pub fn from_replay(r: &Replay) -> Result<Self, String> {
-        let dims = (r.data.obs.dims()[1], r.data.privileged.dims()[1], r.data.action.dims()[1]);
+        let dims = crate::envs::Dims::new(
+            r.data.obs.dims()[1],
+            r.data.privileged.dims()[1],
+            r.data.action.dims()[1],
+        );
         let host = r.to_host()?;
         let mut it = host.into_iter().map(|(_, _, v)| v);
         let fields = std::array::from_fn(|_| it.next().expect("seven fields"));
@@ -176,7 +180,7 @@ impl HostReplay {
     /// `b`'s rows (from slots `idx`) made k-step rows (`rl::nstep`). Step by step over all
     /// rows (not row by row), so that the rows' scattered reads of the ring overlap.
     fn extend(&self, b: &mut HostBatch, idx: &[usize], ns: &NStep) {
-        let (o, p, _) = self.dims;
+        let crate::envs::Dims { obs: o, privileged: p, .. } = self.dims;
         let [obs, _, _, reward, next_obs, next_priv, terminated] = &self.fields;
         let row = |i: usize, w: usize| i * w..(i + 1) * w;
         let mut last = idx.to_vec();
@@ -233,7 +237,7 @@ pub fn train<E: BatchEnv>(
     assert!(learner.sac.is_fused(), "host_loop::train needs the fused learner");
     let t0 = std::time::Instant::now();
     let n = env.num_envs();
-    let (o, p, a) = env.dims();
+    let crate::envs::Dims { obs: o, action: a, .. } = env.dims();
     let dev = learner.sac.device.clone();
     let step_seed = |it: usize| config.seed as u64 + it as u64;
     let mut rng = HostRng::new(step_seed(start));
@@ -249,7 +253,7 @@ pub fn train<E: BatchEnv>(
             (
                 EpisodeStats::new(n),
                 Losses::default(),
-                HostReplay::new(ns.capacity(config.replay_capacity), (o, p, a)),
+                HostReplay::new(ns.capacity(config.replay_capacity), env.dims()),
             )
         }
     };
@@ -371,7 +375,7 @@ mod tests {
 
     #[test]
     fn the_ring_wraps_keeps_the_newest_rows_and_round_trips_through_a_tensor_replay() {
-        let dims = (2, 1, 1);
+        let dims = crate::envs::Dims::new(2, 1, 1);
         let mut r = HostReplay::new(5, dims);
         let batch = |k0: usize, n: usize| -> [Vec<f32>; 7] {
             let col = |w: usize, off: f32| -> Vec<f32> {

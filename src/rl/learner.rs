@@ -68,12 +68,12 @@ pub struct Learner {
 
 impl Learner {
     /// A fresh learner for (actor observation, privileged observation, action) sizes `dims`.
-    pub fn new(config: SacConfig, dims: (usize, usize, usize), device: &Device, normalize: bool) -> Self {
-        let sac = Sac::new(config, dims.0, dims.1, dims.2, device);
+    pub fn new(config: SacConfig, dims: crate::envs::Dims, device: &Device, normalize: bool) -> Self {
+        let sac = Sac::new(config, dims.obs, dims.privileged, dims.action, device);
         let dev = sac.device.clone();
         Self {
-            obs_norm: RunningNorm::new(dims.0, &dev),
-            priv_norm: RunningNorm::new(dims.1, &dev),
+            obs_norm: RunningNorm::new(dims.obs, &dev),
+            priv_norm: RunningNorm::new(dims.privileged, &dev),
             sac,
             normalize,
         }

@@ -123,10 +123,7 @@ fn open_run(
 fn check_memory(ctx: &GpuContext, config: &RunConfig) -> Result<(), String> {
     let dims = match &config.task_config {
         None => PendulumEnv::DIMS,
-        Some(t) => {
-            let (o, p, _) = t.dims();
-            (o, p, t.robot_nu())
-        }
+        Some(t) => t.dims(),
     };
     let capacity = config.train.replay_capacity.max(config.envs);
     let need = super::Replay::need(capacity, dims);

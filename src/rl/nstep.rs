@@ -69,7 +69,7 @@ mod tests {
     /// (its step 2 acts on a reset state), then going on. Row (t, e): obs = 100 t + e (one
     /// column; next obs = obs of (t+1, e) unless the episode ended), reward = t + 10 e.
     fn ring() -> HostReplay {
-        let mut r = HostReplay::new(8, (1, 1, 1));
+        let mut r = HostReplay::new(8, crate::envs::Dims::new(1, 1, 1));
         let end = |t: usize, e: usize| (e == 0 && t == 3) || (e == 1 && t == 1);
         for t in 0..5 {
             let obs: Vec<f32> = (0..2).map(|e| (100 * t + e) as f32).collect();

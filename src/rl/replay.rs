@@ -19,8 +19,8 @@ pub struct Batch {
 
 impl Batch {
     /// Zero rows of (actor observation, privileged observation, action) sizes `dims`.
-    pub fn zeros(rows: usize, dims: (usize, usize, usize), device: &Device) -> Self {
-        let (o, p, a) = dims;
+    pub fn zeros(rows: usize, dims: crate::envs::Dims, device: &Device) -> Self {
+        let crate::envs::Dims { obs: o, privileged: p, action: a } = dims;
         let z = |d: usize| Tensor::zeros([rows, d], device);
         Self {
             obs: z(o),
@@ -98,7 +98,7 @@ pub struct Replay {
 impl Replay {
     /// A ring of `capacity` transitions of (actor observation, privileged observation, action)
     /// sizes `dims`.
-    pub fn new(capacity: usize, dims: (usize, usize, usize), device: &Device) -> Self {
+    pub fn new(capacity: usize, dims: crate::envs::Dims, device: &Device) -> Self {
         assert!(capacity > 0, "replay capacity must be >= 1");
         Self { capacity, data: Batch::zeros(capacity, dims, device), len: 0, pos: 0 }
     }
@@ -106,8 +106,8 @@ impl Replay {
     /// What a replay of `capacity` transitions of sizes `dims` (actor obs, privileged, action)
     /// needs: its fields (obs, privileged, action, reward, next obs, next privileged,
     /// terminated) in f32, the largest one alone (`gpu::memory::check_fits`).
-    pub fn need(capacity: usize, dims: (usize, usize, usize)) -> crate::gpu::memory::Need {
-        let (o, p, a) = dims;
+    pub fn need(capacity: usize, dims: crate::envs::Dims) -> crate::gpu::memory::Need {
+        let crate::envs::Dims { obs: o, privileged: p, action: a } = dims;
         let c = capacity as u64;
         let floats = (2 * o + 2 * p + a + 2) as u64;
         let (name, widest) = if p >= o { ("privileged", p) } else { ("obs", o) };
@@ -142,11 +142,11 @@ impl Replay {
         capacity: usize,
         len: usize,
         pos: usize,
-        dims: (usize, usize, usize),
+        dims: crate::envs::Dims,
         fields: Vec<Vec<f32>>,
         device: &Device,
     ) -> Result<Self, String> {
-        let (o, p, a) = dims;
+        let crate::envs::Dims { obs: o, privileged: p, action: a } = dims;
         let widths = [o, p, a, 1, o, p, 1];
         if fields.len() != 7 || len > capacity || pos >= capacity.max(1) {
             return Err(format!("replay of {capacity}: {} fields, len {len}, pos {pos}", fields.len()));
@@ -186,7 +186,11 @@ impl Replay {
         // Take the stored tensors out (a one-row stand-in meanwhile) so that each is uniquely
         // owned and `slice_assign` writes in place: on burn's CPU backend a shared tensor is
         // copied whole first, which cost about a second per insert at 1,000,000 transitions.
-        let dims = (self.data.obs.dims()[1], self.data.privileged.dims()[1], self.data.action.dims()[1]);
+        let dims = crate::envs::Dims::new(
+            self.data.obs.dims()[1],
+            self.data.privileged.dims()[1],
+            self.data.action.dims()[1],
+        );
         let stand_in = Batch::zeros(1, dims, &self.data.obs.device());
         let data = std::mem::replace(&mut self.data, stand_in);
         self.data = data.map(|name, f| {
@@ -210,7 +214,11 @@ impl Replay {
     pub fn resized(&self, capacity: usize) -> Self {
         assert!(capacity > 0, "replay capacity must be >= 1");
         let dev = self.data.obs.device();
-        let dims = (self.data.obs.dims()[1], self.data.privileged.dims()[1], self.data.action.dims()[1]);
+        let dims = crate::envs::Dims::new(
+            self.data.obs.dims()[1],
+            self.data.privileged.dims()[1],
+            self.data.action.dims()[1],
+        );
         let mut out = Self::new(capacity, dims, &dev);
         let keep = self.len.min(capacity);
         if keep > 0 {
@@ -290,7 +298,7 @@ mod tests {
     /// `n` transitions numbered from `start`; each field holds `10·k + column` in row k, with
     /// the reward `-k` so that fields are told apart.
     fn batch(start: usize, n: usize, dev: &Device) -> Batch {
-        let mut b = Batch::zeros(n, (3, 2, 1), dev);
+        let mut b = Batch::zeros(n, crate::envs::Dims::new(3, 2, 1), dev);
         b.obs = rows(start, n, 3, dev);
         b.next_obs = rows(start, n, 3, dev).add_scalar(0.5);
         b.reward = rows(start, n, 1, dev).neg();
@@ -304,7 +312,7 @@ mod tests {
     #[test]
     fn insert_wraps_around_keeping_the_newest_rows() {
         let dev = Device::flex();
-        let mut r = Replay::new(10, (3, 2, 1), &dev);
+        let mut r = Replay::new(10, crate::envs::Dims::new(3, 2, 1), &dev);
         assert_eq!(r.bytes_per_transition(), 4 * (2 * 3 + 2 * 2 + 1 + 2));
         let mut next = 0;
         for n in [4, 4, 4, 5] {
@@ -326,7 +334,7 @@ mod tests {
     #[test]
     fn resizing_keeps_the_newest_rows_in_insertion_order() {
         let dev = Device::flex();
-        let mut r = Replay::new(10, (3, 2, 1), &dev);
+        let mut r = Replay::new(10, crate::envs::Dims::new(3, 2, 1), &dev);
         r.insert(batch(0, 7, &dev));
         r.insert(batch(7, 6, &dev)); // rows 3..13 live, wrapped: pos 3
         let small = r.resized(4);
@@ -346,7 +354,7 @@ mod tests {
     fn sampling_is_uniform_over_the_valid_rows() {
         let _rng = crate::rl::TEST_RNG.lock().unwrap_or_else(|e| e.into_inner());
         let dev = Device::flex();
-        let mut r = Replay::new(100, (3, 2, 1), &dev);
+        let mut r = Replay::new(100, crate::envs::Dims::new(3, 2, 1), &dev);
         r.insert(batch(0, 20, &dev));
         let idx: Vec<i64> =
             r.sample_indices(40_000, &dev).into_data().convert::<i64>().try_to_vec::<i64>().unwrap();

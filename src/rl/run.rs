@@ -405,7 +405,7 @@ impl RunDir {
     pub fn learner(
         &self,
         config: &RunConfig,
-        dims: (usize, usize, usize),
+        dims: crate::envs::Dims,
         device: &Device,
         resume: bool,
     ) -> Result<(Learner, usize), RlError> {

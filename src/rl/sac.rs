@@ -146,21 +146,47 @@ pub struct Sac {
     pub config: SacConfig,
     pub act_dim: usize,
     /// The burn networks: the parameters themselves on the plain path; on the fused path the
-    /// structure and parameter ids, the values being `fused`'s (see `actor()` etc.).
+    /// structure and parameter ids, the values being the fused learner's (see `actor()` etc.).
     actor: Actor,
     critic: Critic,
     target: Critic,
     temperature: Temperature,
-    opt_actor: ModuleOptimizer,
-    opt_critic: ModuleOptimizer,
-    opt_alpha: ModuleOptimizer,
-    fused: Option<Box<FusedSac>>,
+    /// How updates step the networks, with that path's own state.
+    path: UpdatePath,
     /// The device the networks train on: burn's autodiff device on the plain path, the plain
     /// CPU device on the fused one (which builds no graph).
     pub device: Device,
     pub updates: u64,
-    /// The plain path's last losses (an update without the actor step repeats its actor's).
+}
+
+/// The two ways a `Sac` steps its networks; each holds what only it needs.
+enum UpdatePath {
+    /// burn's autodiff and AdamW on the burn modules (every backend).
+    Plain(Box<PlainState>),
+    /// The fused host operations (`rl::fused`, burn's CPU backend): `FusedSac` holds the
+    /// parameters and Adam moments.
+    Fused(Box<FusedSac>),
+}
+
+/// The plain path's optimizers and its last losses.
+struct PlainState {
+    opt_actor: ModuleOptimizer,
+    opt_critic: ModuleOptimizer,
+    opt_alpha: ModuleOptimizer,
+    /// An update without the actor step repeats its actor's losses.
     last: Losses,
+}
+
+impl PlainState {
+    fn new() -> Self {
+        Self {
+            opt_actor: AdamWConfig::new().init(),
+            opt_critic: AdamWConfig::new().init(),
+            // No weight decay on log α (it would pull α towards 1).
+            opt_alpha: AdamWConfig::new().with_weight_decay(0.0).init(),
+            last: Losses::default(),
+        }
+    }
 }
 
 impl Sac {
@@ -190,39 +216,36 @@ impl Sac {
             Tensor::from_data(TensorData::new(vec![config.init_log_alpha as f32], [1]), &device),
             true,
         );
-        let fused = fused_here.then(|| {
+        let path = if fused_here {
             let ln = config.critic_layer_norm;
             let mut f = FusedSac::new(
-                (obs_dim, priv_dim, act_dim),
+                crate::envs::Dims::new(obs_dim, priv_dim, act_dim),
                 actor.net.to_host(),
                 critic.to_host().map(|c| c.with_layer_norm(ln)),
                 target.to_host().map(|c| c.with_layer_norm(ln)),
                 config.init_log_alpha as f32,
             );
             f.log_std_max = config.log_std_max as f32;
-            Box::new(f)
-        });
+            UpdatePath::Fused(Box::new(f))
+        } else {
+            UpdatePath::Plain(Box::new(PlainState::new()))
+        };
         Self {
-            fused,
+            path,
             act_dim,
             actor,
             critic,
             target,
             temperature: Temperature { log_alpha: Param::from_tensor(log_alpha) },
-            opt_actor: AdamWConfig::new().init(),
-            opt_critic: AdamWConfig::new().init(),
-            // No weight decay on log α (it would pull α towards 1).
-            opt_alpha: AdamWConfig::new().with_weight_decay(0.0).init(),
             device,
             updates: 0,
-            last: Losses::default(),
             config,
         }
     }
 
     /// Whether updates take the fused host path.
     pub fn is_fused(&self) -> bool {
-        self.fused.is_some()
+        matches!(self.path, UpdatePath::Fused(_))
     }
 
     /// Whether the next update steps the actor and α too (`SacConfig::policy_delay`).
@@ -232,14 +255,17 @@ impl Sac {
 
     /// The fused host learner (None on the plain path).
     pub fn fused(&self) -> Option<&FusedSac> {
-        self.fused.as_deref()
+        match &self.path {
+            UpdatePath::Fused(f) => Some(&**f),
+            UpdatePath::Plain(_) => None,
+        }
     }
 
     /// One update of the fused path from a host batch (observations normalized already) and
     /// its noises (`rl::fused::FusedSac::update`); None on the plain path.
     pub fn update_host(&mut self, b: &HostBatch, eps_next: &[f32], eps: &[f32]) -> Option<Losses> {
         let actor_step = self.actor_step();
-        let f = self.fused.as_mut()?;
+        let UpdatePath::Fused(f) = &mut self.path else { return None };
         let losses = f.update(&self.config, b, eps_next, eps, actor_step);
         self.updates += 1;
         Some(losses)
@@ -247,44 +273,44 @@ impl Sac {
 
     /// The actor with its current parameters.
     pub fn actor(&self) -> Actor {
-        match &self.fused {
-            Some(f) => self.actor.clone().with_host(&f.actor),
-            None => self.actor.clone(),
+        match &self.path {
+            UpdatePath::Fused(f) => self.actor.clone().with_host(&f.actor),
+            UpdatePath::Plain(_) => self.actor.clone(),
         }
     }
 
     /// The twin critics with their current parameters.
     pub fn critic(&self) -> Critic {
-        match &self.fused {
-            Some(f) => self.critic.clone().with_host(&f.critic),
-            None => self.critic.clone(),
+        match &self.path {
+            UpdatePath::Fused(f) => self.critic.clone().with_host(&f.critic),
+            UpdatePath::Plain(_) => self.critic.clone(),
         }
     }
 
     /// The target critics with their current parameters.
     pub fn target(&self) -> Critic {
-        match &self.fused {
-            Some(f) => self.target.clone().with_host(&f.target).no_grad(),
-            None => self.target.clone(),
+        match &self.path {
+            UpdatePath::Fused(f) => self.target.clone().with_host(&f.target).no_grad(),
+            UpdatePath::Plain(_) => self.target.clone(),
         }
     }
 
     /// log α as a module.
     pub fn temperature(&self) -> Temperature {
-        match &self.fused {
-            Some(f) => Temperature {
+        match &self.path {
+            UpdatePath::Fused(f) => Temperature {
                 log_alpha: self.temperature.log_alpha.clone().map(|t| {
                     with_grad(Tensor::from_data(TensorData::new(vec![f.log_alpha], [1]), &t.device()), true)
                 }),
             },
-            None => self.temperature.clone(),
+            UpdatePath::Plain(_) => self.temperature.clone(),
         }
     }
 
     /// Replace the networks (a loaded checkpoint, or another learner's); the fused path copies
     /// them in.
     pub fn set_networks(&mut self, actor: Actor, critic: Critic, target: Critic, temperature: Temperature) {
-        if let Some(f) = &mut self.fused {
+        if let UpdatePath::Fused(f) = &mut self.path {
             let ln = self.config.critic_layer_norm;
             f.actor = actor.net.to_host();
             f.critic = critic.to_host().map(|c| c.with_layer_norm(ln));
@@ -303,8 +329,8 @@ impl Sac {
     pub fn optimizer_records(
         &self,
     ) -> (burn::optim::OptimizerRecord, burn::optim::OptimizerRecord, burn::optim::OptimizerRecord) {
-        match &self.fused {
-            Some(f) => {
+        match &self.path {
+            UpdatePath::Fused(f) => {
                 let [i0, i1] = self.critic.param_ids();
                 let mut critic = adam_entries(&i0, &f.critic[0], &f.adam_critic[0]);
                 critic.extend(adam_entries(&i1, &f.critic[1], &f.adam_critic[1]));
@@ -320,7 +346,9 @@ impl Sac {
                     adam_record(&alpha),
                 )
             }
-            None => (self.opt_actor.to_record(), self.opt_critic.to_record(), self.opt_alpha.to_record()),
+            UpdatePath::Plain(p) => {
+                (p.opt_actor.to_record(), p.opt_critic.to_record(), p.opt_alpha.to_record())
+            }
         }
     }
 
@@ -331,7 +359,7 @@ impl Sac {
         critic: burn::optim::OptimizerRecord,
         alpha: burn::optim::OptimizerRecord,
     ) -> Result<(), String> {
-        if let Some(f) = &mut self.fused {
+        if let UpdatePath::Fused(f) = &mut self.path {
             f.adam_actor = adam_from_record(actor, &self.actor.net.param_ids(), &f.actor)
                 .map_err(|e| format!("actor {e}"))?;
             // One record holds both critics' tensors.
@@ -351,10 +379,12 @@ impl Sac {
             };
             return Ok(());
         }
-        let take = |o: &mut ModuleOptimizer| std::mem::replace(o, AdamWConfig::new().init());
-        self.opt_actor = take(&mut self.opt_actor).load_record(actor);
-        self.opt_critic = take(&mut self.opt_critic).load_record(critic);
-        self.opt_alpha = take(&mut self.opt_alpha).load_record(alpha);
+        if let UpdatePath::Plain(p) = &mut self.path {
+            let take = |o: &mut ModuleOptimizer| std::mem::replace(o, AdamWConfig::new().init());
+            p.opt_actor = take(&mut p.opt_actor).load_record(actor);
+            p.opt_critic = take(&mut p.opt_critic).load_record(critic);
+            p.opt_alpha = take(&mut p.opt_alpha).load_record(alpha);
+        }
         Ok(())
     }
 
@@ -364,16 +394,16 @@ impl Sac {
         let t =
             with_grad(Tensor::from_data(TensorData::new(vec![log_alpha as f32], [1]), &self.device), true);
         self.temperature = Temperature { log_alpha: Param::from_tensor(t) };
-        self.opt_alpha = AdamWConfig::new().with_weight_decay(0.0).init();
-        if let Some(f) = &mut self.fused {
-            f.reset_temperature(log_alpha as f32);
+        match &mut self.path {
+            UpdatePath::Plain(p) => p.opt_alpha = PlainState::new().opt_alpha,
+            UpdatePath::Fused(f) => f.reset_temperature(log_alpha as f32),
         }
     }
 
     pub fn alpha(&self) -> f32 {
-        match &self.fused {
-            Some(f) => f.log_alpha.exp(),
-            None => self.temperature.log_alpha.val().exp().into_scalar::<f32>(),
+        match &self.path {
+            UpdatePath::Fused(f) => f.log_alpha.exp(),
+            UpdatePath::Plain(_) => self.temperature.log_alpha.val().exp().into_scalar::<f32>(),
         }
     }
 
@@ -383,7 +413,7 @@ impl Sac {
 
     /// Actions for observations [B, obs]: sampled, or the deterministic tanh(mean). Detached.
     pub fn act(&self, obs: Tensor<2>, stochastic: bool) -> Tensor<2> {
-        if let Some(f) = &self.fused {
+        if let UpdatePath::Fused(f) = &self.path {
             let rows = obs.dims()[0];
             let eps = stochastic.then(|| host(self.noise(rows)));
             let a = f.act(&host(obs), eps.as_deref());
@@ -410,32 +440,63 @@ impl Sac {
     /// `update` with its standard-normal noises given: `eps_next` for the target actions and
     /// `eps` for the actor's actions, `[rows, A]` each.
     pub fn update_with_noise(&mut self, b: Batch, eps_next: Tensor<2>, eps: Tensor<2>) -> Losses {
-        let rows = b.obs.dims()[0];
-        if self.fused.is_some() {
-            let (eps_next, eps) = (host(eps_next), host(eps));
-            let hb = HostBatch {
-                rows,
-                obs: host(b.obs),
-                privileged: host(b.privileged),
-                action: host(b.action),
-                reward: host(b.reward),
-                next_obs: host(b.next_obs),
-                next_privileged: host(b.next_privileged),
-                terminated: host(b.terminated),
-            };
-            let actor_step = self.actor_step();
-            let f = self.fused.as_mut().expect("checked");
-            let losses = f.update(&self.config, &hb, &eps_next, &eps, actor_step);
-            self.updates += 1;
-            return losses;
+        let actor_step = self.actor_step();
+        self.updates += 1;
+        match &mut self.path {
+            UpdatePath::Fused(f) => {
+                let hb = HostBatch {
+                    rows: b.obs.dims()[0],
+                    obs: host(b.obs),
+                    privileged: host(b.privileged),
+                    action: host(b.action),
+                    reward: host(b.reward),
+                    next_obs: host(b.next_obs),
+                    next_privileged: host(b.next_privileged),
+                    terminated: host(b.terminated),
+                };
+                f.update(&self.config, &hb, &host(eps_next), &host(eps), actor_step)
+            }
+            UpdatePath::Plain(p) => {
+                let nets = PlainNets {
+                    actor: &mut self.actor,
+                    critic: &mut self.critic,
+                    target: &mut self.target,
+                    temperature: &mut self.temperature,
+                };
+                p.update(nets, &self.config, self.act_dim, b, eps_next, eps, actor_step)
+            }
         }
-        let c = &self.config;
+    }
+}
+
+/// The burn modules a plain update steps.
+struct PlainNets<'a> {
+    actor: &'a mut Actor,
+    critic: &'a mut Critic,
+    target: &'a mut Critic,
+    temperature: &'a mut Temperature,
+}
+
+impl PlainState {
+    /// One update with burn's autodiff: the critics, then (when `actor_step`) the actor and α,
+    /// then the Polyak targets.
+    #[allow(clippy::too_many_arguments)]
+    fn update(
+        &mut self,
+        n: PlainNets<'_>,
+        c: &SacConfig,
+        act_dim: usize,
+        b: Batch,
+        eps_next: Tensor<2>,
+        eps: Tensor<2>,
+        actor_step: bool,
+    ) -> Losses {
         let ln = c.critic_layer_norm;
-        let alpha = self.temperature.log_alpha.val().exp().detach().reshape([1, 1]);
+        let alpha = n.temperature.log_alpha.val().exp().detach().reshape([1, 1]);
         // Critics.
-        let (m2, s2) = self.actor.forward(b.next_obs);
+        let (m2, s2) = n.actor.forward(b.next_obs);
         let (a2, logp2) = sample_tanh_gaussian_within(m2, s2, eps_next, c.log_std_max);
-        let (t1, t2) = self.target.forward_normed(b.next_privileged, a2.detach(), ln);
+        let (t1, t2) = n.target.forward_normed(b.next_privileged, a2.detach(), ln);
         let y = bellman_target(
             b.reward,
             b.terminated,
@@ -446,42 +507,40 @@ impl Sac {
             c.reward_scale,
         )
         .detach();
-        let (q1, q2) = self.critic.forward_normed(b.privileged.clone(), b.action, ln);
+        let (q1, q2) = n.critic.forward_normed(b.privileged.clone(), b.action, ln);
         let e1 = q1 - y.clone();
         let e2 = q2 - y;
         let critic_loss = (e1.clone() * e1).mean() + (e2.clone() * e2).mean();
         let mut grads = critic_loss.backward();
-        let g = GradientsParams::from_module(&mut grads, &self.critic);
-        self.critic = self.opt_critic.step(c.lr_critic, self.critic.clone(), g);
-        if !self.actor_step() {
-            self.target = polyak_update(self.target.clone(), &self.critic, c.tau).no_grad();
-            self.updates += 1;
+        let g = GradientsParams::from_module(&mut grads, &*n.critic);
+        *n.critic = self.opt_critic.step(c.lr_critic, n.critic.clone(), g);
+        if !actor_step {
+            *n.target = polyak_update(n.target.clone(), &*n.critic, c.tau).no_grad();
             self.last.critic = critic_loss.into_scalar::<f32>();
             return self.last;
         }
         // Actor.
-        let (m, s) = self.actor.forward(b.obs);
+        let (m, s) = n.actor.forward(b.obs);
         let (a, logp) = sample_tanh_gaussian_within(m, s, eps, c.log_std_max);
-        let (q1, q2) = self.critic.forward_normed(b.privileged, a, ln);
+        let (q1, q2) = n.critic.forward_normed(b.privileged, a, ln);
         let actor_loss = (alpha * logp.clone() - q1.min_pair(q2)).mean();
         let mut grads = actor_loss.backward();
-        let g = GradientsParams::from_module(&mut grads, &self.actor);
-        self.actor = self.opt_actor.step(c.lr_actor, self.actor.clone(), g);
+        let g = GradientsParams::from_module(&mut grads, &*n.actor);
+        *n.actor = self.opt_actor.step(c.lr_actor, n.actor.clone(), g);
         // Temperature.
-        let target_entropy = -c.target_entropy_coef * self.act_dim as f64;
+        let target_entropy = -c.target_entropy_coef * act_dim as f64;
         let entropy = logp.clone().detach().mean().neg();
-        let a_loss = alpha_loss(self.temperature.log_alpha.val(), logp, target_entropy);
+        let a_loss = alpha_loss(n.temperature.log_alpha.val(), logp, target_entropy);
         let mut grads = a_loss.backward();
-        let g = GradientsParams::from_module(&mut grads, &self.temperature);
-        self.temperature = self.opt_alpha.step(c.lr_alpha, self.temperature.clone(), g);
+        let g = GradientsParams::from_module(&mut grads, &*n.temperature);
+        *n.temperature = self.opt_alpha.step(c.lr_alpha, n.temperature.clone(), g);
         // Targets.
-        self.target = polyak_update(self.target.clone(), &self.critic, c.tau).no_grad();
-        self.updates += 1;
+        *n.target = polyak_update(n.target.clone(), &*n.critic, c.tau).no_grad();
         self.last = Losses {
             critic: critic_loss.into_scalar::<f32>(),
             actor: actor_loss.into_scalar::<f32>(),
             alpha: a_loss.into_scalar::<f32>(),
-            alpha_value: self.alpha(),
+            alpha_value: n.temperature.log_alpha.val().exp().into_scalar::<f32>(),
             entropy: entropy.into_scalar::<f32>(),
         };
         self.last
@@ -514,9 +573,9 @@ mod tests {
     use super::*;
 
     /// `rows` transitions of sizes `dims` with fields uniform in [−1, 1], none terminated.
-    fn random_batch(rows: usize, dims: (usize, usize, usize), dev: &Device) -> Batch {
+    fn random_batch(rows: usize, dims: crate::envs::Dims, dev: &Device) -> Batch {
         let r = |d: usize| Tensor::<2>::random([rows, d], Distribution::Uniform(-1.0, 1.0), dev);
-        let (o, p, a) = dims;
+        let crate::envs::Dims { obs: o, privileged: p, action: a } = dims;
         Batch {
             obs: r(o),
             privileged: r(p),
@@ -599,7 +658,7 @@ mod tests {
         let mut sac = Sac::new(config, 3, 3, 1, &dev);
         let r =
             |n: usize, d: usize| Tensor::<2>::random([n, d], Distribution::Uniform(-1.0, 1.0), &sac.device);
-        let b = random_batch(4, (3, 3, 1), &sac.device);
+        let b = random_batch(4, crate::envs::Dims::new(3, 3, 1), &sac.device);
         let x = r(5, 3);
         let a = r(5, 1);
         let before = sac.target().forward(x.clone(), a.clone()).0;
@@ -624,7 +683,7 @@ mod tests {
             let r = |n: usize, d: usize| {
                 Tensor::<2>::random([n, d], Distribution::Uniform(-1.0, 1.0), &sac.device)
             };
-            let b = random_batch(8, (3, 4, 2), &sac.device);
+            let b = random_batch(8, crate::envs::Dims::new(3, 4, 2), &sac.device);
             let probe = r(5, 3);
             let actor_out = |s: &Sac| host(s.actor().forward(probe.clone()).0);
             let critic_params = |s: &Sac| host(s.critic().nets()[0].layers()[0].weight.val());

@@ -104,10 +104,10 @@ pub fn evaluate<E: BatchEnv>(
     max_steps: usize,
 ) -> Result<EvalReport, RlError> {
     let n = env.num_envs();
-    let (o, _, _) = env.dims();
+    let crate::envs::Dims { obs: o, .. } = env.dims();
     env.reset(ctx, seed)?;
     let (mut obs, privileged) = env.current(ctx)?;
-    let distinct_starts = distinct_rows(&privileged, env.dims().1);
+    let distinct_starts = distinct_rows(&privileged, env.dims().privileged);
     let mut ret = vec![0.0f64; n];
     let mut len = vec![0usize; n];
     let mut open = vec![true; n];
@@ -186,7 +186,7 @@ pub fn collect<E: BatchEnv>(
     log: &mut TransitionLog,
 ) -> Result<CollectReport, RlError> {
     let n = env.num_envs();
-    let (o, _, _) = env.dims();
+    let crate::envs::Dims { obs: o, .. } = env.dims();
     env.reset(ctx, seed)?;
     let (mut obs, mut privileged) = env.current(ctx)?;
     let has_wm = env.wm_dim() > 0;
@@ -281,7 +281,7 @@ impl<E: BatchEnv> EvalPlan<'_, E> {
 /// The fields of a transition log of `env`: privileged state, world-model state (if the task
 /// has one), action, the next states, reward, terminated, truncated.
 pub fn log_fields<E: BatchEnv>(env: &E) -> Vec<(&'static str, usize)> {
-    let (_, p, a) = env.dims();
+    let crate::envs::Dims { privileged: p, action: a, .. } = env.dims();
     let w = env.wm_dim();
     let mut f = vec![("privileged", p)];
     if w > 0 {
@@ -476,7 +476,7 @@ pub fn train<E: BatchEnv>(
     }
     let t0 = std::time::Instant::now();
     let n = env.num_envs();
-    let (o, p, a) = env.dims();
+    let crate::envs::Dims { obs: o, action: a, .. } = env.dims();
     let dev = learner.sac.device.clone();
     // The generator's seed at a step (also what an exact-resume run restarts it with after
     // each checkpoint).
@@ -491,7 +491,7 @@ pub fn train<E: BatchEnv>(
             (
                 EpisodeStats::new(n),
                 Losses::default(),
-                Replay::new(ns.capacity(config.replay_capacity), (o, p, a), &dev),
+                Replay::new(ns.capacity(config.replay_capacity), env.dims(), &dev),
             )
         }
     };

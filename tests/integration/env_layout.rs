@@ -48,8 +48,8 @@ fn generated_offsets_are_the_layout_tables() {
             .collect();
         assert_eq!(generated, expected, "{task}: generated offsets vs the layout tables");
         assert_eq!(base, {
-            let (a, p, w) = config.dims_for(model.nu());
-            a + p + w
+            let d = config.dims_for(model.nu());
+            d.obs + d.privileged + config.wm_dim_for(model.nu())
         });
     }
 }

@@ -106,7 +106,7 @@ fn check_against_reference(name: &str, seed: u64) -> Vec<usize> {
     let n = 30;
     let mut env = VecEnv::new(ctx, config.clone(), n).unwrap();
     let model = env.sim.model.clone();
-    let (a, p, _) = config.dims();
+    let lift::envs::Dims { obs: a, privileged: p, .. } = config.dims();
     assert_eq!((env.obs_dim, env.priv_dim), (a, p));
     env.reset(ctx, 3).unwrap();
     let terrain = env.sim.terrain.clone();

@@ -29,7 +29,7 @@ fn lift_reaches_the_target_return_with_fewer_target_steps_than_sac() {
     // across runs (the returns of two pretrained policies in the target differ by hundreds).
     let dir = crate::support::fixture("ft_pendulum");
     let policy = dir.join("policy");
-    let (learner, _) = lift::rl::checkpoint::load(&policy, (3, 3, 1), &dev).unwrap();
+    let (learner, _) = lift::rl::checkpoint::load(&policy, lift::envs::Dims::new(3, 3, 1), &dev).unwrap();
     let mut source = PendulumEnv::new(ctx, 32).unwrap();
     let source_return = lift::rl::evaluate(ctx, &learner, &mut source, 1000, 200).unwrap().mean_return;
     assert!(source_return > -200.0, "the fixture policy does not solve the source: {source_return:.0}");
@@ -186,7 +186,7 @@ fn rollouts_chain_reset_when_done_and_score_with_the_kernel_reward() {
 
 fn check_rollout(ctx: &lift::gpu::GpuContext, dev: Device) {
     let cfg = lift::rl::check::PendulumRun::default().train.sac;
-    let learner = lift::rl::Learner::new(cfg, (3, 3, 1), &dev, false);
+    let learner = lift::rl::Learner::new(cfg, lift::envs::Dims::new(3, 3, 1), &dev, false);
     let model = lift::ft::pendulum::fresh_model(&dev, &check_wm_config()).unwrap().valid_on(&dev);
     let b = 24;
     let start: Vec<f32> = (0..b)
@@ -200,7 +200,7 @@ fn check_rollout(ctx: &lift::gpu::GpuContext, dev: Device) {
     let mut task = Terminating(lift::ft::pendulum::PendulumImagine::new(PendulumPhysics::default()));
     let h = 6;
     let (batch, stats) =
-        lift::ft::rollout(ctx, &model, &dev, &learner, &mut task, (s0.clone(), s0.clone(), s0), h, false)
+        lift::ft::rollout(ctx, &model, &dev, &learner, &mut task, (s0.clone(), s0.clone(), s0), h, 0.0)
             .unwrap();
     let batch = batch.unwrap();
     assert_eq!((stats.rows, stats.nonfinite), (b * h, 0));

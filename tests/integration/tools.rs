@@ -61,12 +61,12 @@ fn pendulum(dir: &Path, steps: usize, resume: bool) {
 /// checkpoint, as the checkers' JSON.
 fn cases(run_dir: &Path, rows: usize, seed: u64) -> serde_json::Value {
     let (learner, st) = lift::rl::checkpoint::load_saved(run_dir, &burn::tensor::Device::flex()).unwrap();
-    let d = st.dims.0;
+    let d = st.dims.obs;
     let mut rng = Rng::new(seed);
     // Wide enough to reach the normalizer's clip on some entries.
     let obs: Vec<f32> = (0..rows * d).map(|_| rng.uniform(-8.0, 8.0) as f32).collect();
     let act = learner.act(obs.clone(), d, false);
-    let a = st.dims.2;
+    let a = st.dims.action;
     serde_json::json!({
         "obs": obs.chunks(d).map(|r| r.to_vec()).collect::<Vec<_>>(),
         "action": act.chunks(a).map(|r| r.to_vec()).collect::<Vec<_>>(),
@@ -225,7 +225,7 @@ fn a_humanoid_policy_exports_with_its_layout_and_onnx_runtime_agrees() {
     let layout: Vec<serde_json::Value> = serde_json::from_str(meta["obs_layout"].as_str().unwrap()).unwrap();
     let width: u64 = layout.iter().map(|f| f["len"].as_u64().unwrap()).sum();
     let st = lift::rl::checkpoint::read_state(&r).unwrap();
-    assert_eq!(width as usize, st.dims.0, "the layout covers the observation row");
+    assert_eq!(width as usize, st.dims.obs, "the layout covers the observation row");
     assert_eq!(meta["action_scale"], "1", "the low-dim task's action scale");
     let cases_path = dir.join("cases.json");
     std::fs::write(&cases_path, cases(&r, 32, 4).to_string()).unwrap();
@@ -241,6 +241,23 @@ fn a_humanoid_policy_exports_with_its_layout_and_onnx_runtime_agrees() {
             .arg(dir.join("t1.gif")),
     );
     assert_eq!(last_json(&out)["frames"], 2);
+    // On another task of the same row widths (the rough terrain) the policy renders; on a task
+    // of other widths (the 23-DoF T1) it is refused in one line.
+    let out = run_ok(
+        lift()
+            .args(["render", "--steps", "2", "--every", "2", "--size", "64x48"])
+            .args(["--task", "t1-lowdim-joystick-rough", "--run"])
+            .arg(&r)
+            .arg("--out")
+            .arg(dir.join("rough.gif")),
+    );
+    assert_eq!(last_json(&out)["frames"], 2);
+    let (ok, _, e) = run(lift()
+        .args(["render", "--task", "t1-joystick", "--run"])
+        .arg(&r)
+        .arg("--out")
+        .arg(dir.join("g.gif")));
+    assert!(!ok && e.contains("differ") && e.trim().lines().count() == 1, "{e}");
     let empty = dir.join("empty");
     std::fs::create_dir_all(&empty).unwrap();
     std::fs::copy(r.join("config.json"), empty.join("config.json")).unwrap();

@@ -6,9 +6,9 @@
 fn write_actor_joints(nz: vec4<f32>, vel_scale: f32) {
     for (var k = 0u; k < NU; k++) {
         let u = rand4() * 2.0 - 1.0;
-        let dq = jq(k) - joints[k].default_q;
-        let qd = jqd(k);
-        let la = tget(T_LAST_ACT + k);
+        let dq = joint_pos(k) - joints[k].default_q;
+        let qd = joint_vel(k);
+        let la = task_get(T_LAST_ACT + k);
         put(OBS_JOINT_POS + k, dq + nz.z * u.x);
         put(OBS_JOINT_VEL + k, vel_scale * (qd + nz.w * u.y));
         put(OBS_LAST_ACTION + k, la);
@@ -34,13 +34,13 @@ fn write_privileged_tail(s: Sensors) {
         put(PRIV_FOOT_VEL_RIGHT + k, vr[k]);
     }
     for (var k = 0u; k < NU; k++) {
-        put(PRIV_JOINT_POS + k, jq(k) - joints[k].default_q);
-        put(PRIV_JOINT_VEL + k, jqd(k));
-        put(PRIV_TORQUE + k, aux[si(A_ACT + k)]);
+        put(PRIV_JOINT_POS + k, joint_pos(k) - joints[k].default_q);
+        put(PRIV_JOINT_VEL + k, joint_vel(k));
+        put(PRIV_TORQUE + k, aux[env_slot(A_ACT + k)]);
     }
     put(PRIV_HEIGHT, s.height);
     put(PRIV_CONTACT, s.contact.x);
     put(PRIV_CONTACT + 1u, s.contact.y);
-    put(PRIV_AIR_TIME, tget(T_AIR));
-    put(PRIV_AIR_TIME + 1u, tget(T_AIR + 1u));
+    put(PRIV_AIR_TIME, task_get(T_AIR));
+    put(PRIV_AIR_TIME + 1u, task_get(T_AIR + 1u));
 }

@@ -14,7 +14,7 @@ fn write_observation(s: Sensors, noisy: bool) {
     let n1 = rand4() * 2.0 - 1.0;
     let gb_n = s.gb + nz.x * n0.xyz;
     let gyro_n = s.gyro + nz.y * vec3<f32>(n0.w, n1.x, n1.y);
-    let phase = vec2<f32>(cos(tget(T_PHASE)), sin(tget(T_PHASE))) * moving;
+    let phase = vec2<f32>(cos(task_get(T_PHASE)), sin(task_get(T_PHASE))) * moving;
     for (var k = 0u; k < 3u; k++) {
         put(OBS_GRAVITY + k, gb_n[k]);
         put(OBS_GYRO + k, gyro_n[k]);

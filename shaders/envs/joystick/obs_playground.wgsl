@@ -29,7 +29,7 @@ fn write_observation(s: Sensors, noisy: bool) {
         put(PRIV_ACTOR_COMMAND + k, c[k]);
     }
     write_actor_joints(nz, 1.0);
-    let ph = vec2<f32>(tget(T_PHASE), tget(T_PHASE + 1u));
+    let ph = vec2<f32>(task_get(T_PHASE), task_get(T_PHASE + 1u));
     let feats = vec4<f32>(cos(ph.x), cos(ph.y), sin(ph.x), sin(ph.y));
     for (var k = 0u; k < 4u; k++) {
         put(OBS_PHASE + k, feats[k]);

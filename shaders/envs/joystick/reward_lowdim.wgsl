@@ -16,12 +16,12 @@ fn reward_terms(s: Sensors) -> f32 {
     let half = 0.5 * tp.swing_period;
     let no_contact = vec2<f32>(1.0) - s.contact;
     if (VARIANT == VARIANT_LOWDIM_JOYSTICK) {
-        let g = (tget(T_PHASE) + PI) % (2.0 * PI) / (2.0 * PI);
+        let g = (task_get(T_PHASE) + PI) % (2.0 * PI) / (2.0 * PI);
         term(TERM_FEET_SWING, (select(0.0, no_contact.x, abs(g - 0.25) < half) + select(0.0, no_contact.y, abs(g - 0.75) < half)) * moving);
         term(TERM_BASE_HEIGHT, (s.height - tp.base_height_target) * (s.height - tp.base_height_target));
     } else {
-        let p = tget(T_PHASE);
-        let gate = select(0.0, 1.0, tget(T_FREQ) > 1e-8);
+        let p = task_get(T_PHASE);
+        let gate = select(0.0, 1.0, task_get(T_FREQ) > 1e-8);
         term(TERM_FEET_SWING, (select(0.0, no_contact.x, abs(p - 0.25) < half) + select(0.0, no_contact.y, abs(p - 0.75) < half)) * gate);
         term(TERM_BASE_HEIGHT, exp(-0.1 * abs(s.height - tp.base_height_target)));
     }
@@ -35,25 +35,25 @@ fn reward_terms(s: Sensors) -> f32 {
     var action_rate = 0.0;
     var limits = 0.0;
     for (var k = 0u; k < NU; k++) {
-        let tau = aux[si(A_ACT + k)];
-        let qd = jqd(k);
-        let qdd = aux[si(A_QACC + joints[k].v_index)];
+        let tau = aux[env_slot(A_ACT + k)];
+        let qd = joint_vel(k);
+        let qdd = aux[env_slot(A_QACC + joints[k].v_index)];
         torques += tau * tau;
         let x = clamp(abs(tau) / joints[k].torque_limit, 0.0, 1.0);
         tired += x * x;
         power += max(qd * tau, 0.0);
         dof_vel += qd * qd;
         dof_acc += qdd * qdd;
-        let da = action(k) - tget(T_LAST_ACT + k);
+        let da = action(k) - task_get(T_LAST_ACT + k);
         action_rate += da * da;
         let mid = 0.5 * (joints[k].lower + joints[k].upper);
         let rng = joints[k].upper - joints[k].lower;
-        let q = jq(k);
+        let q = joint_pos(k);
         limits += select(0.0, 1.0, q < mid - 0.475 * rng || q > mid + 0.475 * rng);
     }
     var root_acc = 0.0;
     for (var i = 0u; i < 6u; i++) {
-        let a = aux[si(A_QACC + i)];
+        let a = aux[env_slot(A_QACC + i)];
         root_acc += a * a;
     }
     term(TERM_TORQUES, torques);

@@ -56,13 +56,13 @@ fn reward_terms_pg(s: Sensors, done: bool, first: vec2<f32>, air: vec2<f32>, pea
     var pose = 0.0;
     let soft = tp.soft_limit_factor;
     for (var k = 0u; k < NU; k++) {
-        let tau = aux[si(A_ACT + k)];
-        let qd = jqd(k);
-        let qdd = aux[si(A_QACC + joints[k].v_index)];
-        let q = jq(k);
+        let tau = aux[env_slot(A_ACT + k)];
+        let qd = joint_vel(k);
+        let qdd = aux[env_slot(A_QACC + joints[k].v_index)];
+        let q = joint_pos(k);
         let dq = q - joints[k].default_q;
         torques += abs(tau);
-        let da = action(k) - tget(T_LAST_ACT + k);
+        let da = action(k) - task_get(T_LAST_ACT + k);
         action_rate += da * da;
         energy += abs(qd * tau);
         dof_acc += qdd * qdd;
@@ -101,8 +101,8 @@ fn reward_terms_pg(s: Sensors, done: bool, first: vec2<f32>, air: vec2<f32>, pea
         air_r *= select(0.0, 1.0, cn > 0.1);
     }
     term(TERM_FEET_AIR_TIME, air_r);
-    let zl = pl.z - foot_height_target(tget(T_PHASE), hmax);
-    let zr = pr.z - foot_height_target(tget(T_PHASE + 1u), hmax);
+    let zl = pl.z - foot_height_target(task_get(T_PHASE), hmax);
+    let zr = pr.z - foot_height_target(task_get(T_PHASE + 1u), hmax);
     var fp = exp(-(zl * zl + zr * zr) / 0.01);
     if (g1) {
         let moving = length(vworld.xy) > 0.1 || abs(s.wworld.z) > 0.1 || cn > 0.01;
@@ -143,14 +143,14 @@ fn reward_terms_pg(s: Sensors, done: bool, first: vec2<f32>, air: vec2<f32>, pea
 // this step's increment.
 fn score(s: Sensors, done: bool, air0: vec2<f32>, air: vec2<f32>) -> f32 {
     // First contact: touching now or last step, after time in the air.
-    let filt = max(s.contact, vec2<f32>(tget(T_LAST_CONTACT), tget(T_LAST_CONTACT + 1u)));
+    let filt = max(s.contact, vec2<f32>(task_get(T_LAST_CONTACT), task_get(T_LAST_CONTACT + 1u)));
     let first = select(vec2<f32>(0.0), filt, air0 > vec2<f32>(0.0));
-    let peak = max(vec2<f32>(tget(T_SWING_PEAK), tget(T_SWING_PEAK + 1u)),
+    let peak = max(vec2<f32>(task_get(T_SWING_PEAK), task_get(T_SWING_PEAK + 1u)),
         vec2<f32>(kin_pos[FRAME_LEFT_FOOT].z, kin_pos[FRAME_RIGHT_FOOT].z));
-    tset(T_SWING_PEAK, peak.x * (1.0 - s.contact.x));
-    tset(T_SWING_PEAK + 1u, peak.y * (1.0 - s.contact.y));
-    tset(T_LAST_CONTACT, s.contact.x);
-    tset(T_LAST_CONTACT + 1u, s.contact.y);
+    task_set(T_SWING_PEAK, peak.x * (1.0 - s.contact.x));
+    task_set(T_SWING_PEAK + 1u, peak.y * (1.0 - s.contact.y));
+    task_set(T_LAST_CONTACT, s.contact.x);
+    task_set(T_LAST_CONTACT + 1u, s.contact.y);
     var reward = reward_terms_pg(s, done, first, air, peak) * tp.ctrl_dt;
     if (tp.reward_clip >= 0.0) {
         reward = clamp(reward, 0.0, tp.reward_clip);

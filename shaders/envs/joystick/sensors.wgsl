@@ -26,13 +26,13 @@ fn sensors() -> Sensors {
     // Accelerometer at the IMU point of the root body: base-origin acceleration (world),
     // plus the angular terms of the offset, minus gravity, in the IMU frame.
     let off = frames[FRAME_IMU].offset.xyz;
-    let a0 = vec3<f32>(aux[si(A_QACC)], aux[si(A_QACC + 1u)], aux[si(A_QACC + 2u)]);
-    let alpha = vec3<f32>(aux[si(A_QACC + 3u)], aux[si(A_QACC + 4u)], aux[si(A_QACC + 5u)]);
+    let a0 = vec3<f32>(aux[env_slot(A_QACC)], aux[env_slot(A_QACC + 1u)], aux[env_slot(A_QACC + 2u)]);
+    let alpha = vec3<f32>(aux[env_slot(A_QACC + 3u)], aux[env_slot(A_QACC + 4u)], aux[env_slot(A_QACC + 5u)]);
     let w = rt * kin_avel[FRAME_IMU];
     let a_imu = a0 + r * (cross(alpha, off) + cross(w, cross(w, off)));
     s.acc = rt * (a_imu - tp.gravity.xyz);
-    s.height = state[si(2u)];
-    s.quat = vec4<f32>(state[si(3u)], state[si(4u)], state[si(5u)], state[si(6u)]);
+    s.height = state[env_slot(2u)];
+    s.quat = vec4<f32>(state[env_slot(3u)], state[env_slot(4u)], state[env_slot(5u)], state[env_slot(6u)]);
     let c = vec2<f32>(kin_touch[0], kin_touch[1]);
     s.contact = c;
     return s;
@@ -54,9 +54,9 @@ fn roll_of(r: mat3x3<f32>) -> f32 {
 
 // Contact force (world, N) of contact point c, from the simulator's last substep.
 fn contact_force(c: u32) -> vec3<f32> {
-    return vec3<f32>(aux[si(A_CFORCE + 3u * c)], aux[si(A_CFORCE + 3u * c + 1u)], aux[si(A_CFORCE + 3u * c + 2u)]);
+    return vec3<f32>(aux[env_slot(A_CFORCE + 3u * c)], aux[env_slot(A_CFORCE + 3u * c + 1u)], aux[env_slot(A_CFORCE + 3u * c + 2u)]);
 }
 
 fn command() -> vec3<f32> {
-    return vec3<f32>(tget(T_CMD), tget(T_CMD + 1u), tget(T_CMD + 2u));
+    return vec3<f32>(task_get(T_CMD), task_get(T_CMD + 1u), task_get(T_CMD + 2u));
 }

@@ -1,5 +1,5 @@
 // Per-env access of the joystick task kernel: the invocation's env, task-state slots (T_*,
-// generated from src/envs/joystick.rs), simulator state, actions, the counter-based RNG, the
+// generated from src/envs/joystick/abi.rs), simulator state, actions, the counter-based RNG, the
 // record writer `put` and the reward-term recorder `term`.
 
 const PI: f32 = 3.14159265358979;
@@ -15,39 +15,37 @@ fn num_envs() -> u32 {
     return tp.num_envs;
 }
 
-fn ti(slot: u32) -> u32 {
+// Index of slot `slot` of this env in a slot-major buffer ([slot][env]: the task state and the
+// simulator state).
+fn env_slot(slot: u32) -> u32 {
     return slot * tp.num_envs + env_id;
 }
 
-fn tget(slot: u32) -> f32 {
-    return task[ti(slot)];
+fn task_get(slot: u32) -> f32 {
+    return task[env_slot(slot)];
 }
 
-fn tset(slot: u32, x: f32) {
-    task[ti(slot)] = x;
+fn task_set(slot: u32, x: f32) {
+    task[env_slot(slot)] = x;
 }
 
-fn tget_u(slot: u32) -> u32 {
-    return bitcast<u32>(task[ti(slot)]);
+fn task_get_u32(slot: u32) -> u32 {
+    return bitcast<u32>(task[env_slot(slot)]);
 }
 
-fn tset_u(slot: u32, x: u32) {
-    task[ti(slot)] = bitcast<f32>(x);
-}
-
-fn si(i: u32) -> u32 {
-    return i * tp.num_envs + env_id;
+fn task_set_u32(slot: u32, x: u32) {
+    task[env_slot(slot)] = bitcast<f32>(x);
 }
 
 // Joint angle and velocity of actuated joint k. (Read from the state buffer: private arrays
 // indexed by a loop counter would be per-invocation scratch memory, which lavapipe makes
 // expensive to even set up.)
-fn jq(k: u32) -> f32 {
-    return state[si(joints[k].q_index)];
+fn joint_pos(k: u32) -> f32 {
+    return state[env_slot(joints[k].q_index)];
 }
 
-fn jqd(k: u32) -> f32 {
-    return state[si(NQ + joints[k].v_index)];
+fn joint_vel(k: u32) -> f32 {
+    return state[env_slot(NQ + joints[k].v_index)];
 }
 
 fn finite_or_zero(x: f32) -> f32 {
@@ -60,12 +58,13 @@ fn action(k: u32) -> f32 {
 
 // Four fresh uniforms in [0, 1) for this env and control step.
 fn rand4() -> vec4<f32> {
-    let u = rng_uniform4(vec4<u32>(env_id, tget_u(T_COUNTER), tp.seed, stream));
+    let u = rng_uniform4(vec4<u32>(env_id, task_get_u32(T_COUNTER), tp.seed, stream));
     stream += 1u;
     return u;
 }
 
-fn uni(u: f32, lo: f32, hi: f32) -> f32 {
+// A uniform draw u in [0, 1) mapped to [lo, hi).
+fn uniform_in(u: f32, lo: f32, hi: f32) -> f32 {
     return lo + (hi - lo) * u;
 }
 
@@ -87,14 +86,14 @@ fn put(i: u32, x: f32) {
 
 // The same value at actor index i and in the actor copies that start the privileged and
 // world-model rows (the normalized layouts; the layout table guarantees the copies' offsets).
-fn put3(i: u32, x: f32) {
+fn put_copies(i: u32, x: f32) {
     put(i, x);
     put(OBS_DIM + i, x);
     put(OBS_DIM + PRIV_DIM + i, x);
 }
 
 // Normalization of the finetune layouts: 2 (x - lo) / (hi - lo) - 1.
-fn nrm(x: f32, lo: f32, hi: f32) -> f32 {
+fn to_unit_range(x: f32, lo: f32, hi: f32) -> f32 {
     return 2.0 * (x - lo) / (hi - lo) - 1.0;
 }
 

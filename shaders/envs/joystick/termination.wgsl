@@ -11,7 +11,7 @@ fn roll_pitch(q: vec4<f32>) -> vec2<f32> {
 }
 
 fn terminated(s: Sensors) -> bool {
-    let failed = aux[si(A_STATUS)] != 0.0;
+    let failed = aux[env_slot(A_STATUS)] != 0.0;
     var done = failed || s.rot[2].z < 0.0;
     if (PLAYGROUND) {
         // Playground: the torso up-vector, and the contact pairs that end an episode.
@@ -26,9 +26,9 @@ fn terminated(s: Sensors) -> bool {
         let rp = roll_pitch(s.quat);
         healthy = healthy && abs(rp.x) < tp.strict_tilt_max && abs(rp.y) < tp.strict_tilt_max;
         for (var k = 0u; k < NU; k++) {
-            let q = jq(k);
+            let q = joint_pos(k);
             healthy = healthy && q > 1.5 * joints[k].lower && q < 1.5 * joints[k].upper;
-            healthy = healthy && abs(jqd(k)) < 4.0 * joints[k].velocity_limit;
+            healthy = healthy && abs(joint_vel(k)) < 4.0 * joints[k].velocity_limit;
         }
         done = done || !healthy;
     }

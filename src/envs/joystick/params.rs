@@ -311,7 +311,8 @@ pub fn task_params(
             model.name, config.name, config.keyframe
         ))
     })?;
-    let (obs, privileged, wm) = config.dims_for(model.nu());
+    let crate::envs::Dims { obs, privileged, .. } = config.dims_for(model.nu());
+    let wm = config.wm_dim_for(model.nu());
     let (kind, nx, ny, cell, origin, _) = terrain.gpu_fields();
     let r = &config.randomization;
     let q = &home.q;

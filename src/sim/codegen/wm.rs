@@ -277,9 +277,9 @@ impl Gen<'_> {
         self.wm_replay(s, &format!("{n}u"));
         self.section("encode VJP");
         for i in 0..s.dim {
-            self.line(format!("let graw{i} = grad_in[base_state + {i}u] * {};", lit(s.slope[i])));
+            self.line(format!("let g_out{i} = grad_in[base_state + {i}u] * {};", lit(s.slope[i])));
         }
-        let g3 = |at: usize| format!("vec3<f32>(graw{}, graw{}, graw{})", at, at + 1, at + 2);
+        let g3 = |at: usize| format!("vec3<f32>(g_out{}, g_out{}, g_out{})", at, at + 1, at + 2);
         self.line(format!("let quat_out = vec4<f32>(q{}, q{}, q{}, q{});", qi + 3, qi + 4, qi + 5, qi + 6));
         self.line(format!("let v_lin_out = vec3<f32>(v{vi}, v{}, v{});", vi + 1, vi + 2));
         self.line("let quat_conj = vec4<f32>(quat_out.x, -quat_out.yzw);");
@@ -289,7 +289,7 @@ impl Gen<'_> {
         self.line("let rv2 = rotate_vjp(quat_conj, v_lin_out, g_bv);");
         self.line("let g_conj = rv1.gn + rv2.gn;");
         self.line(format!(
-            "let g_quat_out = vec4<f32>(graw{}, graw{}, graw{}, graw{}) + vec4<f32>(g_conj.x, -g_conj.yzw);",
+            "let g_quat_out = vec4<f32>(g_out{}, g_out{}, g_out{}, g_out{}) + vec4<f32>(g_conj.x, -g_conj.yzw);",
             s.quat,
             s.quat + 1,
             s.quat + 2,
@@ -309,15 +309,15 @@ impl Gen<'_> {
             self.line(format!("gv{} = rv2.gx.{};", vi + k, XYZ[k]));
             self.line(format!("gv{} = g_omega_out.{};", vi + 3 + k, XYZ[k]));
         }
-        self.line(format!("gq{} = graw{};", qi + 2, s.height));
+        self.line(format!("gq{} = g_out{};", qi + 2, s.height));
         for (k, &(b, _)) in t.actuated.iter().enumerate() {
-            self.line(format!("gq{} += graw{};", t.q_index[b], s.joint_pos + k));
-            self.line(format!("gv{} += graw{};", t.v_index[b], s.joint_vel + k));
+            self.line(format!("gq{} += g_out{};", t.q_index[b], s.joint_pos + k));
+            self.line(format!("gv{} += g_out{};", t.v_index[b], s.joint_vel + k));
         }
         self.line("let sc_phase = sin(two_pi_phase_bw);");
         self.line("let cs_phase = cos(two_pi_phase_bw);");
         self.line(format!(
-            "let g_phase_out = graw{} + 6.283185307179586 * gate_bw * (-sc_phase * graw{} + cs_phase * graw{});",
+            "let g_phase_out = g_out{} + 6.283185307179586 * gate_bw * (-sc_phase * g_out{} + cs_phase * g_out{});",
             s.gait_process,
             s.clock,
             s.clock + 1
@@ -342,13 +342,13 @@ impl Gen<'_> {
         self.wm_substep(s);
         // Positions: q_{k+1} = q_k ⊕ h v_{k+1}.
         for i in 0..t.nv {
-            self.line(format!("var gvn{i} = gv{i};"));
+            self.line(format!("var g_v_next{i} = gv{i};"));
         }
         for b in 0..t.nb() {
             let (bq, bv) = (t.q_index[b], t.v_index[b]);
             if t.kind[b] == Kind::Free {
                 for c in 0..3 {
-                    self.line(format!("gvn{} += {h} * gq{};", bv + c, bq + c));
+                    self.line(format!("g_v_next{} += {h} * gq{};", bv + c, bq + c));
                 }
                 self.line(format!(
                     "let qv = quat_integrate_vjp(vec4<f32>(qk{}, qk{}, qk{}, qk{}), vec3<f32>(v{}, v{}, v{}), {h}, vec4<f32>(gq{}, gq{}, gq{}, gq{}));",
@@ -368,18 +368,18 @@ impl Gen<'_> {
                     self.line(format!("gq{} = qv.gn.{c};", bq + 3 + k));
                 }
                 for c in 0..3 {
-                    self.line(format!("gvn{} += qv.gw.{};", bv + 3 + c, XYZ[c]));
+                    self.line(format!("g_v_next{} += qv.gw.{};", bv + 3 + c, XYZ[c]));
                 }
             } else {
-                self.line(format!("gvn{bv} += {h} * gq{bq};"));
+                self.line(format!("g_v_next{bv} += {h} * gq{bq};"));
             }
         }
         // Velocities: v_{k+1} = v_k + h M⁻¹ (f̂ − b + S τ(q_k, v_k)).
         let all: Vec<usize> = (0..t.nv).collect();
-        self.solve("g_u", &all, &|i| format!("{h} * gvn{i}"), true);
+        self.solve("g_u", &all, &|i| format!("{h} * g_v_next{i}"), true);
         for i in 0..t.nv {
             self.line(format!("g_force{i} += g_u{i};"));
-            self.line(format!("gv{i} = gvn{i};"));
+            self.line(format!("gv{i} = g_v_next{i};"));
         }
         for (k, &(b, _)) in t.actuated.iter().enumerate() {
             let (bq, bv) = (t.q_index[b], t.v_index[b]);
@@ -409,7 +409,7 @@ impl Gen<'_> {
                 None => format!("select(0.0, {}, abs(action{k}) < 1.0)", lit(s.action_scale)),
             };
             self.line(format!(
-                "g_action[base_action + {k}u] = g_target{k} * {slope} + graw{};",
+                "g_action[base_action + {k}u] = g_target{k} * {slope} + g_out{};",
                 s.action + k
             ));
         }
@@ -417,11 +417,11 @@ impl Gen<'_> {
             self.line(format!("g_force[base_force + {i}u] = g_force{i};"));
         }
         for i in 0..s.dim {
-            self.line(format!("var gr{i} = 0.0;"));
+            self.line(format!("var g_in{i} = 0.0;"));
         }
-        self.line(format!("let rvd = rotate_vjp(quat_n, v_imu_in - cross(omega_in, imu_offset), vec3<f32>(gv{vi}, gv{}, gv{}));", vi + 1, vi + 2));
+        self.line(format!("let rot_vjp = rotate_vjp(quat_n, v_imu_in - cross(omega_in, imu_offset), vec3<f32>(gv{vi}, gv{}, gv{}));", vi + 1, vi + 2));
         self.line(format!(
-            "let g_n = vec4<f32>(gq{}, gq{}, gq{}, gq{}) + rvd.gn;",
+            "let g_n = vec4<f32>(gq{}, gq{}, gq{}, gq{}) + rot_vjp.gn;",
             qi + 3,
             qi + 4,
             qi + 5,
@@ -429,33 +429,33 @@ impl Gen<'_> {
         ));
         self.line("let g_quat_raw = select(vec4<f32>(0.0), (g_n - quat_n * dot(quat_n, g_n)) / quat_norm, quat_ok);");
         self.line(format!(
-            "let g_omega_in = vec3<f32>(gv{}, gv{}, gv{}) - cross(imu_offset, rvd.gx);",
+            "let g_omega_in = vec3<f32>(gv{}, gv{}, gv{}) - cross(imu_offset, rot_vjp.gx);",
             vi + 3,
             vi + 4,
             vi + 5
         ));
         for (k, c) in ["x", "y", "z", "w"].iter().enumerate() {
-            self.line(format!("gr{} += g_quat_raw.{c};", s.quat + k));
+            self.line(format!("g_in{} += g_quat_raw.{c};", s.quat + k));
         }
         for k in 0..3 {
-            self.line(format!("gr{} += rvd.gx.{};", s.base_vel + k, XYZ[k]));
-            self.line(format!("gr{} += g_omega_in.{};", s.gyro + k, XYZ[k]));
-            self.line(format!("gr{} += graw{};", s.command + k, s.command + k));
+            self.line(format!("g_in{} += rot_vjp.gx.{};", s.base_vel + k, XYZ[k]));
+            self.line(format!("g_in{} += g_omega_in.{};", s.gyro + k, XYZ[k]));
+            self.line(format!("g_in{} += g_out{};", s.command + k, s.command + k));
         }
-        self.line(format!("gr{} += gq{};", s.height, qi + 2));
+        self.line(format!("g_in{} += gq{};", s.height, qi + 2));
         for (k, &(b, _)) in t.actuated.iter().enumerate() {
-            self.line(format!("gr{} += gq{};", s.joint_pos + k, t.q_index[b]));
-            self.line(format!("gr{} += gv{};", s.joint_vel + k, t.v_index[b]));
+            self.line(format!("g_in{} += gq{};", s.joint_pos + k, t.q_index[b]));
+            self.line(format!("g_in{} += gv{};", s.joint_vel + k, t.v_index[b]));
         }
-        self.line(format!("gr{} += g_phase_out;", s.gait_process));
+        self.line(format!("g_in{} += g_phase_out;", s.gait_process));
         self.line(format!(
-            "gr{} += graw{} + {} * g_phase_out;",
+            "g_in{} += g_out{} + {} * g_phase_out;",
             s.gait_frequency,
             s.gait_frequency,
             lit(s.ctrl_dt)
         ));
         for i in 0..s.dim {
-            self.line(format!("g_state[base_state + {i}u] = gr{i} / {};", lit(s.slope[i])));
+            self.line(format!("g_state[base_state + {i}u] = g_in{i} / {};", lit(s.slope[i])));
         }
     }
 }
