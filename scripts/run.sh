@@ -5,7 +5,7 @@
 # printed last; then the same for the walking policy shipped in assets/policies/ (evaluated on
 # 256 envs under the task's random commands and at a fixed 1.0 m/s, rendered walking, exported).
 # On a CPU adapter the walking recipe (`--preset cpu-walk`: 256 envs, 256-256 networks, 4
-# updates per step, 3-step returns) for 2.56 M env steps, about 12 minutes on 2 cores, by which
+# updates per step, 3-step returns, layer-normalized critics) for 2.56 M env steps, about 12 minutes on 2 cores, by which
 # its deterministic episodes last several times the zero policy's 56 steps (docs/PERF.md); on a
 # GPU the paper's preset at 1,000 envs for 2 M env steps. Override with STEPS=… OUT=… TASK=….
 set -euo pipefail

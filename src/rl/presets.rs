@@ -89,6 +89,10 @@ pub fn preset(name: &str) -> Option<(usize, TrainConfig)> {
         // - 3-step returns (`rl::nstep`): at 4.1 M env steps from seed 0 the recipe with them
         //   stood 797 steps with a ‖v_xy‖ error of 0.375 where one-step returns stood 580 with
         //   0.51 (docs/PERF.md, the ablation table); FastTD3 trains with 3 as well;
+        // - layer-normalized critics (`SacConfig::critic_layer_norm`, no affine parameters): from
+        //   seed 0, alone on the cores, every threshold of the walking goal at 45.8 minutes and
+        //   ‖v_xy‖ 0.286 m/s at 60.0 (without them the three seeds stood at 0.31–0.33 after an
+        //   hour, and at equal updates behind at all but two evaluations; docs/PERF.md);
         // - warm-up 4,096 transitions, replay 10⁶ (999,936: whole batched steps, for the n-step
         //   returns), observation normalization: cpu-small's.
         "cpu-walk" => {
@@ -99,6 +103,7 @@ pub fn preset(name: &str) -> Option<(usize, TrainConfig)> {
             t.sac.gamma = 0.97;
             t.sac.tau = 0.05;
             t.sac.log_std_max = -1.6;
+            t.sac.critic_layer_norm = true;
             (envs, t)
         }
         // The learning check of the RL stack (`rl::check`): SAC on the batched pendulum

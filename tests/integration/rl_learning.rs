@@ -60,7 +60,7 @@ fn zero_policy_length(
 ) -> f64 {
     use lift::envs::BatchEnv;
     let n = env.num_envs();
-    let (_, _, a) = env.dims();
+    let lift::envs::Dims { action: a, .. } = env.dims();
     env.reset(ctx, seed).unwrap();
     let mut len = vec![0usize; n];
     let mut open = vec![true; n];
@@ -92,7 +92,8 @@ fn zero_policy_length(
 /// steps at 450 k env steps (the zero policy: about 55), 339 at 1.02 M on 256 envs, where the
 /// recipe's 3-step returns stand 209 at 1.02 M and overtake it from 3 M on (docs/PERF.md, "A
 /// walking T1 on this CPU"); so the check runs 1.02 M env steps (about 5 minutes on two cores)
-/// and asks for 3× the zero policy. The n-step returns themselves are checked against returns
+/// and asks for 3× the zero policy. With the recipe's layer-normalized critics (since session
+/// 17) it measured 323 steps against the zero policy's 58 on these 64 episodes (5.6×). The n-step returns themselves are checked against returns
 /// worked out by hand (`rl::nstep`'s unit test).
 #[test]
 fn sac_humanoid_stands_clearly_longer_than_the_zero_policy_after_a_short_run() {
