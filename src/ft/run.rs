@@ -135,16 +135,13 @@ impl<C: Collector, I: Imagine, E: BatchEnv> Finetuner<C, I, E> {
         }
         let dims = collector.dims();
         let eval_dims = eval_env.dims();
-        let crate::envs::Dims { obs: o, privileged: p, action: a } = eval_dims;
-        if (dims.obs, dims.privileged, dims.action) != (o, p, a) {
+        if dims.learner() != eval_dims {
             return Err(FtError::Config("the evaluation env's sizes differ from the target's".into()));
         }
-        if (learner.obs_norm.dim(), learner.priv_norm.dim(), learner.sac.act_dim) != (o, p, a) {
+        if learner.dims() != eval_dims {
             return Err(FtError::Config(format!(
-                "the policy has (obs, privileged, action) sizes ({}, {}, {}), the target ({o}, {p}, {a})",
-                learner.obs_norm.dim(),
-                learner.priv_norm.dim(),
-                learner.sac.act_dim
+                "the policy has (obs, privileged, action) sizes {}, the target {eval_dims}",
+                learner.dims()
             )));
         }
         if let Some(m) = &model

@@ -81,6 +81,11 @@ impl Learner {
 
     /// Actor observation rows with the current statistics applied (unchanged without
     /// normalization).
+    /// The row widths this learner was made for.
+    pub fn dims(&self) -> crate::envs::Dims {
+        crate::envs::Dims::new(self.obs_norm.dim(), self.priv_norm.dim(), self.sac.act_dim)
+    }
+
     pub fn norm_obs(&self, x: Tensor<2>) -> Tensor<2> {
         if self.normalize { self.obs_norm.normalize(x) } else { x }
     }

@@ -104,10 +104,11 @@ pub fn evaluate<E: BatchEnv>(
     max_steps: usize,
 ) -> Result<EvalReport, RlError> {
     let n = env.num_envs();
-    let crate::envs::Dims { obs: o, .. } = env.dims();
+    let dims = env.dims();
+    let o = dims.obs;
     env.reset(ctx, seed)?;
     let (mut obs, privileged) = env.current(ctx)?;
-    let distinct_starts = distinct_rows(&privileged, env.dims().privileged);
+    let distinct_starts = distinct_rows(&privileged, dims.privileged);
     let mut ret = vec![0.0f64; n];
     let mut len = vec![0usize; n];
     let mut open = vec![true; n];
