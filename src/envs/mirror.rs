@@ -136,11 +136,14 @@ pub fn joint_mirror(model: &RobotModel) -> Result<JointMirror, String> {
 /// Where each raw entry of a field comes from under the mirror: (field key, entry, sign).
 fn raw_rule(key: &str, len: usize, joints: &JointMirror) -> Result<Vec<(String, usize, f64)>, String> {
     let base = key.strip_prefix("ACTOR_").unwrap_or(key);
-    let same = |signs: &[f64]| -> Vec<(String, usize, f64)> {
-        signs.iter().enumerate().map(|(i, &s)| (key.to_string(), i, s)).collect()
-    };
-    let other = |k: &str, signs: &[f64]| -> Vec<(String, usize, f64)> {
+    // Entry i of the mirrored field is signs[i] times entry i of field `k` …
+    let signed = |k: &str, signs: &[f64]| -> Vec<(String, usize, f64)> {
         signs.iter().enumerate().map(|(i, &s)| (k.to_string(), i, s)).collect()
+    };
+    let same = |signs: &[f64]| signed(key, signs);
+    // … or entry order[i] of this field itself.
+    let swapped = |order: &[usize]| -> Vec<(String, usize, f64)> {
+        order.iter().map(|&i| (key.to_string(), i, 1.0)).collect()
     };
     let polar = [1.0, -1.0, 1.0];
     let rule = match base {
@@ -156,10 +159,10 @@ fn raw_rule(key: &str, len: usize, joints: &JointMirror) -> Result<Vec<(String, 
         "PHASE" if len == 2 => same(&[-1.0, -1.0]),
         "CLOCK" => same(&[-1.0, -1.0]),
         // (cos φ_L, cos φ_R, sin φ_L, sin φ_R): the feet trade places.
-        "PHASE" if len == 4 => [1, 0, 3, 2].iter().map(|&i| (key.to_string(), i, 1.0)).collect(),
-        "CONTACT" | "AIR_TIME" => [1, 0].iter().map(|&i| (key.to_string(), i, 1.0)).collect(),
-        "FOOT_VEL_LEFT" => other("FOOT_VEL_RIGHT", &polar),
-        "FOOT_VEL_RIGHT" => other("FOOT_VEL_LEFT", &polar),
+        "PHASE" if len == 4 => swapped(&[1, 0, 3, 2]),
+        "CONTACT" | "AIR_TIME" => swapped(&[1, 0]),
+        "FOOT_VEL_LEFT" => signed("FOOT_VEL_RIGHT", &polar),
+        "FOOT_VEL_RIGHT" => signed("FOOT_VEL_LEFT", &polar),
         "JOINT_POS" | "JOINT_VEL" | "LAST_ACTION" | "ACTION" | "TORQUE" => {
             joints.iter().map(|&(j, s)| (key.to_string(), j, s)).collect()
         }
