@@ -449,11 +449,11 @@ fn lift_render_writes_gif_and_png_frames_and_refuses_bad_output_in_one_line() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// The walking policy shipped in `assets/policies/` (the `cpu-walk` recipe's seed-0 run at 61.5
-/// minutes, docs/PERF.md "A walking T1 on this CPU") still walks on this engine, exports, and
-/// ONNX Runtime agrees with it: a regression check of the simulator, the task and the policy
+/// The walking policy shipped in `assets/policies/` (the `cpu-walk-mirror` recipe's seed-0 run
+/// at 49.1 minutes, docs/PERF.md "A walking T1 on this CPU") still walks on this engine, exports,
+/// and ONNX Runtime agrees with it: a regression check of the simulator, the task and the policy
 /// path against a policy known to walk. Its 64 deterministic episodes (seed 1000) at a fixed
-/// 1.0 m/s command measured 943.5 steps and 0.820 m/s here (256 episodes: 947.7 and 0.824,
+/// 1.0 m/s command measured 995.1 steps and 0.879 m/s here (256 episodes: 987.3 and 0.879,
 /// `eval-1.0.json`); a policy that no longer walks falls within a few hundred steps, so the check
 /// asks for ≥ 850 steps at 0.7–1.2 m/s, a margin for another machine's rounding of the same
 /// chaotic rollouts.
@@ -461,7 +461,7 @@ fn lift_render_writes_gif_and_png_frames_and_refuses_bad_output_in_one_line() {
 fn the_shipped_walking_policy_walks_at_the_commanded_speed_and_exports() {
     crate::support::ctx().expect("adapter");
     let shipped =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/policies/t1-lowdim-joystick-cpu-walk-s0");
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/policies/t1-lowdim-joystick-cpu-walk-mirror-s0");
     assert!(shipped.join("checkpoint").is_dir(), "{}: no shipped checkpoint", shipped.display());
     let out = run_ok(
         lift()
@@ -492,7 +492,7 @@ fn the_shipped_walking_policy_walks_at_the_commanded_speed_and_exports() {
 fn a_logging_run_of_the_walking_policy_writes_a_log_of_every_transition() {
     crate::support::ctx().expect("adapter");
     let shipped =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/policies/t1-lowdim-joystick-cpu-walk-s0");
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/policies/t1-lowdim-joystick-cpu-walk-mirror-s0");
     let dir = scratch("collect");
     let collect = |name: &str, extra: &[&str]| {
         let out = dir.join(name);
