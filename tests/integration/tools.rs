@@ -449,6 +449,11 @@ fn lift_render_writes_gif_and_png_frames_and_refuses_bad_output_in_one_line() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// The shipped walking policy's run directory (`scripts/run.sh` names the same one).
+fn shipped_walking_policy() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/policies/t1-lowdim-joystick-cpu-walk-mirror-s0")
+}
+
 /// The walking policy shipped in `assets/policies/` (the `cpu-walk-mirror` recipe's seed-0 run
 /// at 49.1 minutes, docs/PERF.md "A walking T1 on this CPU") still walks on this engine, exports,
 /// and ONNX Runtime agrees with it: a regression check of the simulator, the task and the policy
@@ -460,8 +465,7 @@ fn lift_render_writes_gif_and_png_frames_and_refuses_bad_output_in_one_line() {
 #[test]
 fn the_shipped_walking_policy_walks_at_the_commanded_speed_and_exports() {
     crate::support::ctx().expect("adapter");
-    let shipped =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/policies/t1-lowdim-joystick-cpu-walk-mirror-s0");
+    let shipped = shipped_walking_policy();
     assert!(shipped.join("checkpoint").is_dir(), "{}: no shipped checkpoint", shipped.display());
     let out = run_ok(
         lift()
@@ -491,8 +495,7 @@ fn the_shipped_walking_policy_walks_at_the_commanded_speed_and_exports() {
 #[test]
 fn a_logging_run_of_the_walking_policy_writes_a_log_of_every_transition() {
     crate::support::ctx().expect("adapter");
-    let shipped =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/policies/t1-lowdim-joystick-cpu-walk-mirror-s0");
+    let shipped = shipped_walking_policy();
     let dir = scratch("collect");
     let collect = |name: &str, extra: &[&str]| {
         let out = dir.join(name);
