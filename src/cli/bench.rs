@@ -325,13 +325,14 @@ pub fn run(adapter: &str, cmd: BenchCommand) -> Result<()> {
                 SacBench { task, preset, nets, batch, backend, updates, warmup, plain, critic_layer_norm };
             let r = sac_bench(&ctx, &bench).map_err(super::flagged)?;
             eprintln!(
-                "{} ({}): {:.1} ms per SAC update ({:.2} updates/s), {:.3} GFLOP of products, {:.1} GFLOP/s",
+                "{} ({}): {:.1} ms per SAC update ({:.2} updates/s), {:.3} GFLOP of products, {:.1} GFLOP/s, {:.0} dispatches per update",
                 r.backend,
                 r.ops,
                 r.seconds_per_update * 1e3,
                 r.updates_per_second,
                 r.flops_per_update / 1e9,
-                r.gflops_per_second
+                r.gflops_per_second,
+                r.dispatches_per_update
             );
             if let (Some(s), Some(g)) = (r.products_alone_seconds, r.products_alone_gflops_per_second) {
                 eprintln!(
@@ -406,12 +407,13 @@ pub fn run(adapter: &str, cmd: BenchCommand) -> Result<()> {
                             warmup,
                         )?;
                         eprintln!(
-                            "{} on {backend} ({} path, {}): {:.1} ms per training step (best {:.1}), {:.0} predicted transitions/s",
+                            "{} on {backend} ({} path, {}): {:.1} ms per training step (best {:.1}), {:.0} dispatches per step, {:.0} predicted transitions/s",
                             r.model,
                             r.path,
                             ctx.summary.name,
                             r.step_s_median * 1e3,
                             r.step_s_best * 1e3,
+                            r.dispatches_per_step,
                             r.predicted_per_s
                         );
                         out.push(

@@ -144,8 +144,11 @@ pub fn run(adapter: &str, args: FinetuneArgs) -> Result<()> {
             bar.set_position(r.epoch as u64 + 1);
             let speed =
                 r.eval.mean_forward_speed.map_or(String::new(), |v| format!(", forward speed {v:.2} m/s"));
+            let drift = r.drift.as_ref().and_then(|d| d.at.last()).map_or(String::new(), |a| {
+                format!(", {}-step speed model {:.2} / target {:.2} m/s", a.h, a.model_speed, a.target_speed)
+            });
             bar.set_message(format!(
-                "env steps {}, eval return {:.1}{speed}, model rows/s {:.0}",
+                "env steps {}, eval return {:.1}{speed}, model rows/s {:.0}{drift}",
                 r.env_steps, r.eval.mean_return, r.rollout_steps_per_s
             ));
         }

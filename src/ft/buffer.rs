@@ -128,17 +128,29 @@ impl EnvBuffer {
             state: Vec::with_capacity(n * d.wm),
             action: Vec::with_capacity(n * d.action),
             next_state: Vec::with_capacity(n * d.wm),
-            done: Vec::with_capacity(n),
+            done: Vec::new(),
             finite: vec![true; n],
         };
-        for (i, r) in self.rows.iter().enumerate() {
+        for r in &self.rows {
             t.state.extend_from_slice(&r.wm);
             t.action.extend_from_slice(&r.action);
             t.next_state.extend_from_slice(&r.next_wm);
-            let continues = self.rows.get(i + 1).is_some_and(|n| n.wm == r.next_wm);
-            t.done.push(r.terminated || r.truncated || !continues);
         }
+        t.done = self.ends();
         t
+    }
+
+    /// Per row, whether its trajectory stops there: it terminated or was truncated, or its next
+    /// state is not the following row's state (the newest row, or the buffer's oldest rows
+    /// were dropped in between).
+    pub fn ends(&self) -> Vec<bool> {
+        let rows = &self.rows;
+        (0..rows.len())
+            .map(|i| {
+                let r = &rows[i];
+                r.terminated || r.truncated || !rows.get(i + 1).is_some_and(|n| n.wm == r.next_wm)
+            })
+            .collect()
     }
 
     /// Rows `idx` as a SAC batch (raw observations) on `dev`.

@@ -96,6 +96,10 @@ pub struct FinetuneConfig {
     /// network computes until the fit has undone it). A fresh model (`--wm none`) fits its
     /// statistics at its first fit either way.
     pub refit_statistics: bool,
+    /// The model's closed-loop drift under the current policy (`ft::drift`), measured each
+    /// epoch of a model-based method over this many steps from the rows just collected (0: not
+    /// measured). It draws no random number and changes nothing the run learns.
+    pub drift_horizon: usize,
     /// The SAC baseline: gradient updates per env step (minibatch as LIFT's).
     pub sac_updates_per_step: usize,
     /// Deterministic evaluation per epoch.
@@ -134,6 +138,7 @@ impl Default for FinetuneConfig {
             imagination_std_scale: 1.0,
             lagged_link_terms: false,
             refit_statistics: true,
+            drift_horizon: 20,
             sac_updates_per_step: 20,
             eval_envs: 1024,
             eval_seed: 7,

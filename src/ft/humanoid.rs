@@ -110,6 +110,12 @@ impl Imagine for HumanoidImagine {
         self.target.task.terms().to_vec()
     }
 
+    fn forward_speed(&self, privileged: &[f32]) -> Option<Vec<f64>> {
+        let reader = self.target.task.tracking_reader();
+        let [_, layout, _] = layouts(self.target.task.variant, self.step.codec.nu());
+        Some(privileged.chunks(layout.dim()).map(|row| reader.read(row).1[0]).collect())
+    }
+
     fn obs_std(&self, wm_std: Tensor<2>) -> Tensor<2> {
         let s = self.select_tensor.get_or_init(|| {
             let data = TensorData::new(self.select.clone(), [self.wm_dim, self.obs_dim]);

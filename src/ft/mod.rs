@@ -28,6 +28,7 @@ pub mod bridge;
 pub mod buffer;
 pub mod collect;
 pub mod config;
+pub mod drift;
 pub mod humanoid;
 pub mod judge;
 pub mod lifecycle;

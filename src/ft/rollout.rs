@@ -23,6 +23,11 @@ pub trait Imagine {
     fn term_names(&self) -> Vec<&'static str> {
         Vec::new()
     }
+    /// The forward speed (m/s) of each privileged row (`privileged` holds whole rows); None for
+    /// a task without a velocity command.
+    fn forward_speed(&self, _privileged: &[f32]) -> Option<Vec<f64>> {
+        None
+    }
     /// The std of each actor-observation entry for world-model state std rows (the entries
     /// that get no noise are 0).
     fn obs_std(&self, wm_std: Tensor<2>) -> Tensor<2>;
@@ -42,6 +47,9 @@ pub trait Imagine {
 impl<I: Imagine + ?Sized> Imagine for Box<I> {
     fn term_names(&self) -> Vec<&'static str> {
         (**self).term_names()
+    }
+    fn forward_speed(&self, privileged: &[f32]) -> Option<Vec<f64>> {
+        (**self).forward_speed(privileged)
     }
     fn obs_std(&self, wm_std: Tensor<2>) -> Tensor<2> {
         (**self).obs_std(wm_std)

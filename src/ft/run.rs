@@ -24,6 +24,7 @@ use super::FtError;
 use super::buffer::EnvBuffer;
 use super::collect::Collector;
 use super::config::{FinetuneConfig, Method};
+use super::drift::{Drift, drift};
 use super::rollout::{Imagine, RolloutStats, judge_terms, rollout};
 
 /// Where a resumed run continues (`ft::store`).
@@ -42,6 +43,9 @@ pub struct PhaseSeconds {
     pub rollout: f64,
     pub update: f64,
     pub eval: f64,
+    /// The closed-loop drift measurement (`ft::drift`).
+    #[serde(default)]
+    pub drift: f64,
 }
 
 /// The world model's fit in one epoch.
@@ -77,6 +81,10 @@ pub struct EpochReport {
     /// from the stochastic actor's and the horizon's.
     #[serde(skip_serializing_if = "std::collections::BTreeMap::is_empty")]
     pub model_terms: std::collections::BTreeMap<String, f64>,
+    /// The model's closed-loop drift under the policy of this epoch, before its updates, from
+    /// the rows it has just collected (`ft::drift`; None without a model or a speed to read).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub drift: Option<Drift>,
     /// Imagined env-steps per second (rows / rollout seconds).
     pub rollout_steps_per_s: f64,
     /// Mean return of the collection episodes that ended this epoch.
@@ -316,7 +324,7 @@ impl<C: Collector, I: Imagine, E: BatchEnv> Finetuner<C, I, E> {
         &mut self,
         ctx: &GpuContext,
         secs: &mut PhaseSeconds,
-    ) -> Result<(RolloutStats, [std::collections::BTreeMap<String, f64>; 2]), FtError> {
+    ) -> Result<(RolloutStats, [std::collections::BTreeMap<String, f64>; 2], Option<Drift>), FtError> {
         let e = self.epoch;
         let cfg = self.config.clone();
         let h = cfg.horizon(e);
@@ -327,6 +335,24 @@ impl<C: Collector, I: Imagine, E: BatchEnv> Finetuner<C, I, E> {
         let trainer = self.trainer.as_ref().expect("a model-based method has its model");
         let model = trainer.model.for_prediction(&self.plain);
         let dev = self.learner.sac.device.clone();
+        let t = Instant::now();
+        let drifted = match cfg.drift_horizon {
+            0 => None,
+            dh => drift(
+                ctx,
+                &mut |s, a| {
+                    let plain = &self.plain;
+                    Ok(model.predict(s.to_device(plain), a.to_device(plain), true)?.mean.to_device(&dev))
+                },
+                &self.learner,
+                &mut self.imagine,
+                &self.env_buffer,
+                cfg.steps_per_epoch,
+                cfg.rollout_starts,
+                dh,
+            )?,
+        };
+        secs.drift = t.elapsed().as_secs_f64();
         let mut total = RolloutStats::default();
         let mut judged: [std::collections::BTreeMap<String, f64>; 2] = Default::default();
         let (mut reward_sum, mut done_sum, mut noise_sum) = (0.0, 0.0, 0.0);
@@ -391,7 +417,7 @@ impl<C: Collector, I: Imagine, E: BatchEnv> Finetuner<C, I, E> {
             total.terms.values_mut().for_each(|v| *v /= total.rows as f64);
         }
         total.obs_noise_std = noise_sum / cfg.hupts(e).max(1) as f64;
-        Ok((total, judged))
+        Ok((total, judged, drifted))
     }
 
     /// The deterministic evaluation on the evaluation envs (what each epoch ends with).
@@ -414,7 +440,7 @@ impl<C: Collector, I: Imagine, E: BatchEnv> Finetuner<C, I, E> {
         self.collect(ctx, self.config.steps_per_epoch)?;
         secs.collect = t.elapsed().as_secs_f64();
         crate::io::doing("finetuning: imagination rollouts and updates", step);
-        let (rollout, [real_terms, model_terms]) = if self.method.uses_model() {
+        let (rollout, [real_terms, model_terms], drift) = if self.method.uses_model() {
             self.imagine_and_update(ctx, &mut secs)?
         } else {
             // The SAC baseline's updates happened during collection.
@@ -441,6 +467,7 @@ impl<C: Collector, I: Imagine, E: BatchEnv> Finetuner<C, I, E> {
             rollout,
             real_terms,
             model_terms,
+            drift,
             collect_return,
             eval,
             alpha: self.learner.sac.alpha() as f64,

@@ -132,6 +132,7 @@ impl ComputeKernel {
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, group, &[]);
         pass.dispatch_workgroups(groups, 1, 1);
+        super::dispatches::note_lift_dispatch();
     }
 }
 

@@ -5,6 +5,7 @@
 mod buffer;
 mod burn_device;
 mod context;
+pub mod dispatches;
 mod kernel;
 pub mod layout;
 pub mod memory;

@@ -62,7 +62,7 @@ pub fn time_sac_updates(
     dims: crate::envs::Dims,
     warmup: usize,
     updates: usize,
-) -> f64 {
+) -> (f64, crate::gpu::dispatches::Dispatches) {
     use crate::rl::replay::Batch;
     use crate::rl::sac::Sac;
     let crate::envs::Dims { obs: o, privileged: p, action: a } = dims;
@@ -82,16 +82,18 @@ pub fn time_sac_updates(
         terminated: uniform(1, 0.0, 1.0).greater_elem(0.98).float(),
     };
     let fixed = batch();
-    let mut t0 = std::time::Instant::now();
-    for i in 0..warmup + updates {
-        if i == warmup {
-            let _ = device.sync();
-            t0 = std::time::Instant::now();
-        }
+    for _ in 0..warmup {
         sac.update(fixed.clone());
     }
     let _ = device.sync();
-    t0.elapsed().as_secs_f64() / updates as f64
+    let t0 = std::time::Instant::now();
+    let ((), dispatches) = crate::gpu::dispatches::counted(|| {
+        for _ in 0..updates {
+            sac.update(fixed.clone());
+        }
+        let _ = device.sync();
+    });
+    (t0.elapsed().as_secs_f64() / updates as f64, dispatches)
 }
 
 /// Seconds of the matrix products alone of one fused SAC update (`rl::fused::update_flops`
@@ -249,6 +251,11 @@ pub struct SacBenchReport {
     /// the update would reach if nothing but the products cost time.
     pub products_alone_seconds: Option<f64>,
     pub products_alone_gflops_per_second: Option<f64>,
+    /// Compute dispatches per update (`gpu::dispatches`: burn's kernel launches and lift's own
+    /// kernels; 0 on the CPU backends, which dispatch none).
+    pub dispatches_per_update: f64,
+    /// The same, summed over the timed updates.
+    pub dispatches: crate::gpu::dispatches::Dispatches,
 }
 
 fn dims_object<S: serde::Serializer>(d: &crate::envs::Dims, s: S) -> Result<S::Ok, S::Error> {
@@ -305,7 +312,7 @@ pub fn sac_bench(
     train.sac.fused = !b.plain;
     train.sac.critic_layer_norm |= b.critic_layer_norm;
     let fused = !b.plain && backend == crate::gpu::TrainBackend::Flex;
-    let secs = time_sac_updates(&device, &train.sac, dims, b.warmup, b.updates);
+    let (secs, dispatches) = time_sac_updates(&device, &train.sac, dims, b.warmup, b.updates);
     let delay = train.sac.policy_delay;
     let flops = crate::rl::fused::update_flops(dims, &actor, &critic, batch, delay);
     let products =
@@ -330,6 +337,8 @@ pub fn sac_bench(
         gflops_per_second: flops / secs / 1e9,
         products_alone_seconds: products,
         products_alone_gflops_per_second: products.map(|s| flops / s / 1e9),
+        dispatches_per_update: dispatches.total() as f64 / b.updates as f64,
+        dispatches,
     })
 }
 

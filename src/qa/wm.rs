@@ -32,6 +32,10 @@ pub struct WmBench {
     /// The physics operation alone: forward and backward seconds for `batch · horizon` rows.
     pub op_forward_s: Option<f64>,
     pub op_backward_s: Option<f64>,
+    /// Compute dispatches per training step (`gpu::dispatches`: burn's kernel launches and the
+    /// physics operation's own kernels; 0 on the host path and the CPU backend).
+    pub dispatches_per_step: f64,
+    pub dispatches: crate::gpu::dispatches::Dispatches,
 }
 
 fn uniform(rng: &mut Shuffler, lo: f64, hi: f64) -> f64 {
@@ -108,16 +112,25 @@ pub fn bench(
     let mut trainer = Trainer::new(model, device);
     let windows = data.windows(config.horizon);
     let mut times = Vec::new();
-    for i in 0..warmup + reps {
+    let step = |i: usize, trainer: &mut Trainer| -> Result<f64, WmError> {
         let start = (i * config.batch) % (windows.len() - config.batch);
         let batch = window_batch(&data, &windows[start..start + config.batch], &trainer.device);
         let t0 = Instant::now();
         trainer.step(&batch)?;
-        if i >= warmup {
-            times.push(t0.elapsed().as_secs_f64());
-        }
+        Ok(t0.elapsed().as_secs_f64())
+    };
+    for i in 0..warmup {
+        step(i, &mut trainer)?;
     }
     trainer.sync();
+    let (timed, dispatches) = crate::gpu::dispatches::counted(|| -> Result<(), WmError> {
+        for i in warmup..warmup + reps {
+            times.push(step(i, &mut trainer)?);
+        }
+        trainer.sync();
+        Ok(())
+    });
+    timed?;
     let host_path = trainer.is_host();
     // Prediction throughput: forward only on the inner device.
     let predict_batch = 2000;
@@ -168,5 +181,7 @@ pub fn bench(
         predicted_per_s,
         op_forward_s,
         op_backward_s,
+        dispatches_per_step: dispatches.total() as f64 / reps.max(1) as f64,
+        dispatches,
     })
 }

@@ -134,3 +134,41 @@ fn the_device_data_path_gives_the_host_paths_rows() {
     }
     assert!(ended > 0, "no episode ended: the final rows went untested");
 }
+
+/// `gpu::dispatches` counts burn's kernel launches and lift's own dispatches exactly: three
+/// elementwise operations on burn's wgpu tensors are three launches (no fusion in this build), five
+/// dispatches of the quaternion kernel are five. The count is process-wide, so the check runs
+/// alone in a child process of this test binary.
+#[test]
+fn dispatches_are_counted_exactly() {
+    use lift::gpu::dispatches::{Dispatches, counted};
+    const ALONE: &str = "LIFT_TEST_COUNTING_ALONE";
+    if std::env::var_os(ALONE).is_none() {
+        let name = "burn_share::dispatches_are_counted_exactly";
+        let out = std::process::Command::new(std::env::current_exe().unwrap())
+            .args([name, "--exact", "--test-threads=1"])
+            .env(ALONE, "1")
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            out.status.success() && stdout.contains("1 passed"),
+            "{stdout}{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        return;
+    }
+    let Some(ctx) = crate::gpu!() else { return };
+    let dev = ctx.burn_device().unwrap();
+    let t = |k: f32| Tensor::<2>::from_data(TensorData::new(vec![k; 64], [8, 8]), &dev);
+    let (a, b, c) = (t(0.5), t(0.25), t(2.0));
+    let _ = dev.sync();
+    let (y, d) = counted(|| ((a + b) * c).exp().into_data().try_to_vec::<f32>().unwrap());
+    assert!(y.iter().all(|v| (v - 1.5f32.exp()).abs() < 1e-5), "{y:?}");
+    assert_eq!(d, Dispatches { burn: 3, lift: 0 });
+    let (quats, omegas) = sample_quats(100, 3);
+    let kernel = IntegrateQuat::new(ctx, &quats, &omegas).unwrap();
+    kernel.set_params(ctx, 1, 0.002);
+    let ((), d) = counted(|| kernel.run(ctx, 5).unwrap());
+    assert_eq!(d, Dispatches { burn: 0, lift: 5 });
+}

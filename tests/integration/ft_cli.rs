@@ -362,7 +362,11 @@ fn t1_finetunes_in_the_sim_to_sim_target_end_to_end() {
         run(lift().args(["eval", "--envs", "2", "--target", "pendulum-damped", "--run"]).arg(&policy));
     assert!(!ok && err.contains("--target pendulum-damped"), "{err}");
     let cfg = dir.join("ft.toml");
-    std::fs::write(&cfg, format!("{FT_CONFIG}prefill_steps = 200\nsteps_per_epoch = 100\n")).unwrap();
+    std::fs::write(
+        &cfg,
+        format!("{FT_CONFIG}prefill_steps = 200\nsteps_per_epoch = 100\ndrift_horizon = 5\n"),
+    )
+    .unwrap();
     let out = dir.join("ft");
     let target = Path::new("t1-sim-to-sim");
     let mut c = finetune_to(&policy, &wm, &out, &cfg, "2", target);
@@ -378,6 +382,16 @@ fn t1_finetunes_in_the_sim_to_sim_target_end_to_end() {
         let v = m["eval"]["mean_forward_speed"].as_f64().expect("forward speed");
         assert!(v.is_finite() && v.abs() < 5.0, "{v}");
         assert!(m["rollout_steps_per_s"].as_f64().unwrap() > 0.0);
+        // The model's closed-loop drift over 5 steps from the epoch's own rows.
+        let d = &m["drift"];
+        assert_eq!(d["starts"], 32, "epoch {e}: {d}");
+        let at = d["at"].as_array().unwrap();
+        assert_eq!(at.iter().map(|a| a["h"].as_u64().unwrap()).collect::<Vec<_>>(), vec![1, 2, 5]);
+        for a in at {
+            for k in ["model_speed", "target_speed", "speed_rmse", "model_return", "target_return"] {
+                assert!(a[k].as_f64().unwrap().is_finite(), "epoch {e}: {k} in {a}");
+            }
+        }
     }
     // env steps: prefill 200 + 100 per epoch.
     assert_eq!(lines[1]["env_steps"], 400);

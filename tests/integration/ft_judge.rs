@@ -197,3 +197,104 @@ fn the_lag_option_scores_the_link_terms_at_the_start_state() {
         assert!(e < 1e-6, "{dev:?}: lagged rewards differ from the host rows' by {e}");
     }
 }
+
+/// `ft::drift` sets the world model's closed loop beside the target's recorded one. With a
+/// model that predicts exactly what the target did (a table of the recorded transitions), the
+/// policy's imagined observations (the judge's rows of the recorded states) give it back the
+/// recorded actions and every step matches: no drift at any horizon. With a model that predicts
+/// no motion, the model's forward speed stays that of the start states, whatever the target did.
+/// The shipped walking policy, deterministic, 60 steps in the sim-to-sim target at 1.0 m/s.
+#[test]
+fn the_closed_loop_drift_is_zero_for_an_exact_model_and_sees_a_frozen_one() {
+    use lift::ft::buffer::EnvBuffer;
+    use lift::ft::collect::{Collector, EnvCollector};
+    use lift::ft::drift::{DRIFT_HORIZONS, drift, spread, windows};
+    use lift::ft::humanoid::HumanoidImagine;
+    use lift::ft::rollout::Imagine;
+    use lift::ft::target::Target;
+    let Some(ctx) = crate::gpu!() else { return };
+    let target = Target::load("t1-sim-to-sim").unwrap().with_speed(Some(1.0)).unwrap();
+    let Target::Humanoid(t) = &target else { panic!("a humanoid target") };
+    let dev = Device::flex();
+    let env = target.envs(ctx, 1, false).unwrap();
+    let policy = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("assets/policies/t1-lowdim-sim-finetune-cpu-walk-mirror-s0");
+    let (learner, _) =
+        lift::ft::run::start_learner(lift::ft::config::Method::Lift, &policy, env.dims(), &dev).unwrap();
+    let mut collector = EnvCollector::new(ctx, env, 3).unwrap();
+    let mut buffer = EnvBuffer::new(collector.dims(), 1000);
+    for r in collector.collect(ctx, &learner, 60, false).unwrap() {
+        assert!(buffer.push(r));
+    }
+    let src = TaskConfig::preset(&t.base_task).unwrap();
+    let step =
+        RowStep::new(&src, &RobotModel::load(&src.robot).unwrap(), &VecEnv::default_sim(&src)).unwrap();
+    let mut imagine = HumanoidImagine::new(t, std::sync::Arc::new(step)).unwrap();
+    let rows: Vec<_> = buffer.rows().cloned().collect();
+    let wm = buffer.dims.wm;
+    let starts = spread(&windows(&buffer, 60, 20), 8);
+    assert_eq!(starts.len(), 8);
+    let speed = |k: usize, of: &dyn Fn(&lift::ft::buffer::RealRow) -> &Vec<f32>| {
+        imagine.forward_speed(of(&rows[k])).unwrap()[0]
+    };
+    let mean = |x: Vec<f64>| x.iter().sum::<f64>() / x.len() as f64;
+    let start_speed = mean(starts.iter().map(|&i| speed(i, &|r| &r.privileged)).collect());
+    let target_speed: Vec<f64> = DRIFT_HORIZONS
+        .iter()
+        .map(|&h| mean(starts.iter().map(|&i| speed(i + h - 1, &|r| &r.next_privileged)).collect()))
+        .collect();
+    let target_return: Vec<f64> = DRIFT_HORIZONS
+        .iter()
+        .map(|&h| mean(starts.iter().map(|&i| (i..i + h).map(|j| rows[j].reward as f64).sum()).collect()))
+        .collect();
+    assert!(target_speed.iter().all(|&v| v > 0.2), "the policy walks: {target_speed:?}");
+    // The recorded transitions as the task's code scores them from their world-model rows:
+    // what the exact model's steps earn. It is the recorded reward but where a foot is within
+    // rounding of the ground (the contact is a threshold on the decoded f32 row).
+    let (s0, a0, n0) = buffer.wm_transitions(&(0..rows.len()).collect::<Vec<_>>(), &dev);
+    let judged: Vec<f32> =
+        imagine.judge(ctx, &s0, &a0, &n0).unwrap().reward.into_data().try_to_vec::<f32>().unwrap();
+    let judged_return: Vec<f64> = DRIFT_HORIZONS
+        .iter()
+        .map(|&h| mean(starts.iter().map(|&i| (i..i + h).map(|j| judged[j] as f64).sum()).collect()))
+        .collect();
+    let lookup = |s: Tensor<2>, next: bool| -> Result<Tensor<2>, lift::ft::FtError> {
+        let s: Vec<f32> = s.into_data().try_to_vec::<f32>().unwrap();
+        let out: Vec<f32> = s
+            .chunks(wm)
+            .flat_map(|x| {
+                let r = rows.iter().find(|r| r.wm == x).expect("a recorded state");
+                if next { r.next_wm.clone() } else { r.wm.clone() }
+            })
+            .collect();
+        Ok(Tensor::from_data(TensorData::new(out, [s.len() / wm, wm]), &dev))
+    };
+    let exact = drift(ctx, &mut |s, _| lookup(s, true), &learner, &mut imagine, &buffer, 60, 8, 20)
+        .unwrap()
+        .expect("windows of 20 steps");
+    assert_eq!((exact.starts, exact.windows), (8, 8));
+    assert_eq!(exact.at.iter().map(|a| a.h).collect::<Vec<_>>(), DRIFT_HORIZONS.to_vec());
+    for (k, a) in exact.at.iter().enumerate() {
+        assert!((a.target_speed - target_speed[k]).abs() < 1e-9, "h {}: {a:?}", a.h);
+        assert!((a.target_return - target_return[k]).abs() < 1e-6, "h {}: {a:?}", a.h);
+        assert!(a.speed_rmse < 1e-4 && (a.model_speed - a.target_speed).abs() < 1e-4, "h {}: {a:?}", a.h);
+        assert!(
+            (a.model_return - judged_return[k]).abs() < 1e-5 * (1.0 + a.target_return.abs()),
+            "h {}: {a:?}",
+            a.h
+        );
+        assert!(a.action_rmse < 1e-4, "h {}: the imagined observations gave other actions: {a:?}", a.h);
+        assert_eq!(a.model_terminated, 0.0);
+    }
+    let frozen = drift(ctx, &mut |s, _| lookup(s, false), &learner, &mut imagine, &buffer, 60, 8, 20)
+        .unwrap()
+        .expect("windows of 20 steps");
+    for a in &frozen.at {
+        assert!(
+            (a.model_speed - start_speed).abs() < 1e-4,
+            "h {}: {} against {start_speed}",
+            a.h,
+            a.model_speed
+        );
+    }
+}
