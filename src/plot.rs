@@ -122,10 +122,21 @@ pub fn load_run(dir: &Path) -> Result<RunCurves, PlotError> {
     Ok(RunCurves { dir: dir.to_path_buf(), kind, records, horizon_mse, group_key })
 }
 
-/// A config without the fields that differ between seeds of one setting.
+/// A config without the fields that differ between seeds of one setting, and without the
+/// measurement-only settings that change nothing a run learns (`drift_horizon`: a run recorded
+/// before it existed groups with one that measures it).
 fn strip_seeds(v: serde_json::Value) -> serde_json::Value {
-    const DROP: [&str; 8] =
-        ["seed", "adapter", "git_revision", "from_config", "lift_version", "backend", "data", "policy"];
+    const DROP: [&str; 9] = [
+        "seed",
+        "adapter",
+        "git_revision",
+        "from_config",
+        "lift_version",
+        "backend",
+        "data",
+        "policy",
+        "drift_horizon",
+    ];
     match v {
         serde_json::Value::Object(m) => m
             .into_iter()
@@ -613,6 +624,18 @@ pub fn plot_to(runs: &[RunCurves], target: Target<'_>, format: Format) -> Result
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Seeds and measurement-only settings do not split a setting; a learning setting does.
+    #[test]
+    fn runs_group_by_their_learning_settings() {
+        let key = |v: serde_json::Value| strip_seeds(v).to_string();
+        let a = serde_json::json!({"seed": 0, "finetune": {"seed": 0, "real_samples": 300}});
+        let b =
+            serde_json::json!({"seed": 2, "finetune": {"seed": 2, "real_samples": 300, "drift_horizon": 20}});
+        let c = serde_json::json!({"seed": 0, "finetune": {"seed": 0, "real_samples": 2710}});
+        assert_eq!(key(a.clone()), key(b));
+        assert_ne!(key(a), key(c));
+    }
 
     #[test]
     fn interpolation_and_seed_aggregation_match_hand_values() {

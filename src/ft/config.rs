@@ -236,6 +236,25 @@ mod tests {
         c.validate().unwrap();
     }
 
+    /// The finetuning configs the docs measure with parse and validate (their `[finetune]` table).
+    #[test]
+    fn the_documented_configs_are_valid() {
+        for (name, text) in [
+            ("finetune-t1-cpu", include_str!("../../docs/configs/finetune-t1-cpu.toml")),
+            ("finetune-t1-cpu-real50", include_str!("../../docs/configs/finetune-t1-cpu-real50.toml")),
+            (
+                "finetune-t1-released-epoch",
+                include_str!("../../docs/configs/finetune-t1-released-epoch.toml"),
+            ),
+        ] {
+            let t: toml::Table = toml::from_str(text).unwrap();
+            let c: FinetuneConfig =
+                t["finetune"].clone().try_into().unwrap_or_else(|e| panic!("{name}: {e}"));
+            c.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(c.minibatch(), 271, "{name}: the released minibatch size");
+        }
+    }
+
     #[test]
     fn the_imagination_scale_is_checked_by_name_and_defaults_to_the_released_rule() {
         let c: FinetuneConfig = toml::from_str("epochs = 2").unwrap();
