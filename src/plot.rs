@@ -123,10 +123,10 @@ pub fn load_run(dir: &Path) -> Result<RunCurves, PlotError> {
 }
 
 /// A config without the fields that differ between seeds of one setting, and without the
-/// measurement-only settings that change nothing a run learns (`drift_horizon`: a run recorded
-/// before it existed groups with one that measures it).
+/// measurement-only settings that change nothing a run learns (`drift_horizon`, `probe_every`:
+/// a run recorded before they existed groups with one that measures).
 fn strip_seeds(v: serde_json::Value) -> serde_json::Value {
-    const DROP: [&str; 9] = [
+    const DROP: [&str; 10] = [
         "seed",
         "adapter",
         "git_revision",
@@ -136,6 +136,7 @@ fn strip_seeds(v: serde_json::Value) -> serde_json::Value {
         "data",
         "policy",
         "drift_horizon",
+        "probe_every",
     ];
     match v {
         serde_json::Value::Object(m) => m

@@ -29,6 +29,28 @@ pub trait Collector {
     fn saved(&mut self) -> Result<(), FtError> {
         Ok(())
     }
+    /// The sampled-action probes taken since the last call (`EnvCollector::with_probes`; none
+    /// for a collector that cannot put its env back).
+    fn take_probes(&mut self) -> Vec<Probe> {
+        Vec::new()
+    }
+}
+
+/// A simulated target's answer to a sampled action at a state the deterministic policy visited
+/// (`EnvCollector::with_probes`): the env stepped with the stochastic actor's sample, then put
+/// back, then stepped with the deterministic action as collection does. Never a row of the env
+/// buffer.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Probe {
+    pub wm: Vec<f32>,
+    pub action: Vec<f32>,
+    pub next_wm: Vec<f32>,
+    pub next_privileged: Vec<f32>,
+    pub reward: f32,
+    pub sampled_action: Vec<f32>,
+    pub sampled_next_wm: Vec<f32>,
+    pub sampled_next_privileged: Vec<f32>,
+    pub sampled_reward: f32,
 }
 
 /// A boxed collector is a collector (the bridge or an env, chosen at run time).
@@ -48,6 +70,9 @@ impl<C: Collector + ?Sized> Collector for Box<C> {
     fn finished_returns(&self) -> &[f64] {
         (**self).finished_returns()
     }
+    fn take_probes(&mut self) -> Vec<Probe> {
+        (**self).take_probes()
+    }
     fn consumed(&self) -> &[String] {
         (**self).consumed()
     }
@@ -64,6 +89,12 @@ pub struct EnvCollector<E: BatchEnv> {
     wm: Vec<f32>,
     episode_return: f64,
     returns: Vec<f64>,
+    /// Probe every this many steps (0: never), the steps taken, the probes not yet taken, and
+    /// the probes' own normal generator (collection draws nothing from it).
+    probe_every: usize,
+    steps: usize,
+    probes: Vec<Probe>,
+    probe_rng: crate::wm::train::Shuffler,
 }
 
 impl<E: BatchEnv> EnvCollector<E> {
@@ -78,7 +109,49 @@ impl<E: BatchEnv> EnvCollector<E> {
         env.reset(ctx, seed)?;
         let (obs, privileged) = env.current(ctx)?;
         let wm = env.current_wm(ctx)?;
-        Ok(Self { env, obs, privileged, wm, episode_return: 0.0, returns: Vec::new() })
+        Ok(Self {
+            env,
+            obs,
+            privileged,
+            wm,
+            episode_return: 0.0,
+            returns: Vec::new(),
+            probe_every: 0,
+            steps: 0,
+            probes: Vec::new(),
+            probe_rng: crate::wm::train::Shuffler::new(u64::from(seed) ^ 0x9e37_79b9),
+        })
+    }
+
+    /// Before every `every`-th step (0: never), probe the target with a sample of the learner's
+    /// stochastic actor (`Probe`). The env is snapshotted and restored around the probe, so the
+    /// collected rows are those of a collector without probes. Needs the learner's host actor
+    /// (`Learner::act_rows`); without it no probe is taken.
+    pub fn with_probes(mut self, every: usize) -> Self {
+        self.probe_every = every;
+        self
+    }
+
+    /// Step the env from its current state with a sample of `learner`'s actor and put it back:
+    /// the sampled half of a `Probe` (None without the host actor).
+    fn probe_sampled(&mut self, ctx: &GpuContext, learner: &Learner) -> Result<Option<Probe>, FtError> {
+        let na = self.env.dims().action;
+        let eps: Vec<f32> = (0..na).map(|_| self.probe_rng.normal() as f32).collect();
+        let Some(sampled) = learner.act_rows(&self.obs, Some(&eps)) else { return Ok(None) };
+        let snap = self.env.snapshot(ctx)?;
+        let r = self.env.step_rows(ctx, &sampled)?;
+        self.env.restore(ctx, &snap)?;
+        Ok(Some(Probe {
+            wm: self.wm.clone(),
+            action: Vec::new(),
+            next_wm: Vec::new(),
+            next_privileged: Vec::new(),
+            reward: 0.0,
+            sampled_action: sampled,
+            sampled_next_wm: r.next_wm_state,
+            sampled_next_privileged: r.next_privileged,
+            sampled_reward: r.reward[0],
+        }))
     }
 }
 
@@ -97,8 +170,23 @@ impl<E: BatchEnv> Collector for EnvCollector<E> {
         let o = self.env.dims().obs;
         let mut out = Vec::with_capacity(steps);
         for _ in 0..steps {
+            let probe = if self.probe_every > 0 && self.steps % self.probe_every == 0 {
+                self.probe_sampled(ctx, learner)?
+            } else {
+                None
+            };
+            self.steps += 1;
             let action = learner.act(self.obs.clone(), o, stochastic);
             let r = self.env.step_rows(ctx, &action)?;
+            if let Some(p) = probe {
+                self.probes.push(Probe {
+                    action: action.clone(),
+                    next_wm: r.next_wm_state.clone(),
+                    next_privileged: r.next_privileged.clone(),
+                    reward: r.reward[0],
+                    ..p
+                });
+            }
             let (terminated, truncated) = (r.terminated[0] != 0.0, r.truncated[0] != 0.0);
             self.episode_return += r.reward[0] as f64;
             if terminated || truncated {
@@ -123,5 +211,9 @@ impl<E: BatchEnv> Collector for EnvCollector<E> {
 
     fn finished_returns(&self) -> &[f64] {
         &self.returns
+    }
+
+    fn take_probes(&mut self) -> Vec<Probe> {
+        std::mem::take(&mut self.probes)
     }
 }

@@ -100,6 +100,12 @@ pub struct FinetuneConfig {
     /// epoch of a model-based method over this many steps from the rows just collected (0: not
     /// measured). It draws no random number and changes nothing the run learns.
     pub drift_horizon: usize,
+    /// Probe the simulated target every this many collection steps with a sample of the
+    /// stochastic actor, putting the env back after it (`collect::Probe`), and compare the
+    /// model's answer with the target's each epoch (`drift::action_response`). A diagnostic of
+    /// simulated targets only (LIFT never acts stochastically in the target; the bridge takes
+    /// no probes); 0, the default, never.
+    pub probe_every: usize,
     /// The SAC baseline: gradient updates per env step (minibatch as LIFT's).
     pub sac_updates_per_step: usize,
     /// Deterministic evaluation per epoch.
@@ -139,6 +145,7 @@ impl Default for FinetuneConfig {
             lagged_link_terms: false,
             refit_statistics: true,
             drift_horizon: 20,
+            probe_every: 0,
             sac_updates_per_step: 20,
             eval_envs: 1024,
             eval_seed: 7,

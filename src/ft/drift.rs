@@ -13,6 +13,7 @@ use crate::rl::Learner;
 
 use super::FtError;
 use super::buffer::EnvBuffer;
+use super::collect::Probe;
 use super::rollout::Imagine;
 
 /// The steps whose comparison an epoch reports.
@@ -141,6 +142,118 @@ pub fn drift<I: Imagine>(
     let mut distinct = idx.clone();
     distinct.dedup();
     Ok(Some(Drift { starts: b, windows: distinct.len(), at }))
+}
+
+/// The model's answer to the stochastic actor's sampled actions against the simulated target's,
+/// one step from states the deterministic policy visited (`collect::Probe`): the error of the
+/// reached state's forward speed and of the reward under the deterministic and under the
+/// sampled action, and how well the model follows the target's response to the sampling (the
+/// change from the deterministic action's outcome to the sampled one's).
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ActionResponse {
+    pub probes: usize,
+    /// RMS error of the model's forward speed (m/s) and reward, deterministic / sampled action.
+    pub speed_rmse: f64,
+    pub sampled_speed_rmse: f64,
+    pub reward_rmse: f64,
+    pub sampled_reward_rmse: f64,
+    /// Mean reward of the sampled action in the target and in the model, and the same of the
+    /// deterministic action.
+    pub sampled_reward: f64,
+    pub model_sampled_reward: f64,
+    pub reward: f64,
+    pub model_reward: f64,
+    /// The target's response to the sampling: RMS of (sampled − deterministic) outcome; the RMS
+    /// of the model's error in it; the least-squares slope of the model's response on the
+    /// target's (1: it answers as the target does; 0: it does not see the difference).
+    pub speed_response_rms: f64,
+    pub speed_response_error_rms: f64,
+    pub speed_response_slope: f64,
+    pub reward_response_rms: f64,
+    pub reward_response_error_rms: f64,
+    pub reward_response_slope: f64,
+}
+
+/// RMS of `x`.
+fn rms(x: &[f64]) -> f64 {
+    mean(x.iter().map(|v| v * v)).sqrt()
+}
+
+/// (RMS of `want`, RMS of `got − want`, the slope of `got` on `want` through the origin).
+fn response(got: &[f64], want: &[f64]) -> (f64, f64, f64) {
+    let err: Vec<f64> = got.iter().zip(want).map(|(g, w)| g - w).collect();
+    let ww: f64 = want.iter().map(|w| w * w).sum();
+    let gw: f64 = got.iter().zip(want).map(|(g, w)| g * w).sum();
+    (rms(want), rms(&err), if ww > 0.0 { gw / ww } else { 0.0 })
+}
+
+/// Compare the model (`predict`, as for `drift`) with the target on `probes`, judging the
+/// model's reached states by `task` in batches of `rows` (the rollouts' size, so the task's
+/// judge is not rebuilt). None without probes or a speed to read.
+pub fn action_response<I: Imagine>(
+    ctx: &GpuContext,
+    predict: &mut dyn FnMut(Tensor<2>, Tensor<2>) -> Result<Tensor<2>, FtError>,
+    task: &mut I,
+    probes: &[Probe],
+    rows: usize,
+    dev: &burn::tensor::Device,
+) -> Result<Option<ActionResponse>, FtError> {
+    let Some(first) = probes.first() else { return Ok(None) };
+    if task.forward_speed(&first.next_privileged).is_none() || rows == 0 {
+        return Ok(None);
+    }
+    let (wd, na) = (first.wm.len(), first.action.len());
+    // Rows 2k and 2k + 1: probe k with its deterministic and its sampled action.
+    let pairs: Vec<(&[f32], &[f32])> = probes
+        .iter()
+        .flat_map(|p| [(&p.wm[..], &p.action[..]), (&p.wm[..], &p.sampled_action[..])])
+        .collect();
+    let (mut speed, mut reward) = (Vec::new(), Vec::new());
+    for chunk in pairs.chunks(rows) {
+        let pad = |k: usize| chunk[k.min(chunk.len() - 1)];
+        let s: Vec<f32> = (0..rows).flat_map(|k| pad(k).0.iter().copied()).collect();
+        let a: Vec<f32> = (0..rows).flat_map(|k| pad(k).1.iter().copied()).collect();
+        let s = Tensor::<2>::from_data(burn::tensor::TensorData::new(s, [rows, wd]), dev);
+        let a = Tensor::<2>::from_data(burn::tensor::TensorData::new(a, [rows, na]), dev);
+        let next = predict(s.clone(), a.clone())?;
+        let j = task.judge(ctx, &s, &a, &next)?;
+        let v = task.forward_speed(&host(j.privileged)?).unwrap_or_default();
+        let r = host(j.reward)?;
+        speed.extend(v.into_iter().take(chunk.len()));
+        reward.extend(r.into_iter().take(chunk.len()).map(f64::from));
+    }
+    let target = |p: &Probe, sampled: bool| {
+        let row = if sampled { &p.sampled_next_privileged } else { &p.next_privileged };
+        task.forward_speed(row).unwrap_or_default()[0]
+    };
+    let n = probes.len();
+    let col = |x: &[f64], k: usize| (0..n).map(|i| x[2 * i + k]).collect::<Vec<f64>>();
+    let (ms, mss) = (col(&speed, 0), col(&speed, 1));
+    let (mr, msr) = (col(&reward, 0), col(&reward, 1));
+    let ts: Vec<f64> = probes.iter().map(|p| target(p, false)).collect();
+    let tss: Vec<f64> = probes.iter().map(|p| target(p, true)).collect();
+    let tr: Vec<f64> = probes.iter().map(|p| p.reward as f64).collect();
+    let tsr: Vec<f64> = probes.iter().map(|p| p.sampled_reward as f64).collect();
+    let diff = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x - y).collect::<Vec<f64>>();
+    let (srms, serr, sslope) = response(&diff(&mss, &ms), &diff(&tss, &ts));
+    let (rrms, rerr, rslope) = response(&diff(&msr, &mr), &diff(&tsr, &tr));
+    Ok(Some(ActionResponse {
+        probes: n,
+        speed_rmse: rms(&diff(&ms, &ts)),
+        sampled_speed_rmse: rms(&diff(&mss, &tss)),
+        reward_rmse: rms(&diff(&mr, &tr)),
+        sampled_reward_rmse: rms(&diff(&msr, &tsr)),
+        sampled_reward: mean(tsr.iter().copied()),
+        model_sampled_reward: mean(msr.iter().copied()),
+        reward: mean(tr.iter().copied()),
+        model_reward: mean(mr.iter().copied()),
+        speed_response_rms: srms,
+        speed_response_error_rms: serr,
+        speed_response_slope: sslope,
+        reward_response_rms: rrms,
+        reward_response_error_rms: rerr,
+        reward_response_slope: rslope,
+    }))
 }
 
 #[cfg(test)]

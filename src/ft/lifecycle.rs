@@ -360,7 +360,7 @@ pub fn run(
         }
         None => {
             let seed = (rc.finetune.seed as u32 ^ 0x7a9).wrapping_add(done as u32);
-            Box::new(EnvCollector::new(ctx, target_env, seed)?)
+            Box::new(EnvCollector::new(ctx, target_env, seed)?.with_probes(rc.finetune.probe_every))
         }
     };
     let eval = rc.target.envs(ctx, rc.finetune.eval_envs, true)?;

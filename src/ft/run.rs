@@ -24,7 +24,7 @@ use super::FtError;
 use super::buffer::EnvBuffer;
 use super::collect::Collector;
 use super::config::{FinetuneConfig, Method};
-use super::drift::{Drift, drift};
+use super::drift::{ActionResponse, Drift, action_response, drift};
 use super::rollout::{Imagine, RolloutStats, judge_terms, rollout};
 
 /// Where a resumed run continues (`ft::store`).
@@ -56,6 +56,15 @@ pub struct ModelFit {
     pub train_windows: usize,
 }
 
+/// What an epoch measures beside its training (`EpochReport`'s fields of the same names).
+#[derive(Default)]
+struct Diagnostics {
+    real_terms: std::collections::BTreeMap<String, f64>,
+    model_terms: std::collections::BTreeMap<String, f64>,
+    drift: Option<Drift>,
+    action_response: Option<ActionResponse>,
+}
+
 /// One epoch (a line of `metrics.jsonl`).
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct EpochReport {
@@ -85,6 +94,11 @@ pub struct EpochReport {
     /// the rows it has just collected (`ft::drift`; None without a model or a speed to read).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub drift: Option<Drift>,
+    /// The model's answer to the stochastic actor's sampled actions against the simulated
+    /// target's, at the states this epoch's collection probed (`FinetuneConfig::probe_every`;
+    /// `ft::drift::action_response`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub action_response: Option<ActionResponse>,
     /// Imagined env-steps per second (rows / rollout seconds).
     pub rollout_steps_per_s: f64,
     /// Mean return of the collection episodes that ended this epoch.
@@ -324,7 +338,7 @@ impl<C: Collector, I: Imagine, E: BatchEnv> Finetuner<C, I, E> {
         &mut self,
         ctx: &GpuContext,
         secs: &mut PhaseSeconds,
-    ) -> Result<(RolloutStats, [std::collections::BTreeMap<String, f64>; 2], Option<Drift>), FtError> {
+    ) -> Result<(RolloutStats, Diagnostics), FtError> {
         let e = self.epoch;
         let cfg = self.config.clone();
         let h = cfg.horizon(e);
@@ -336,25 +350,28 @@ impl<C: Collector, I: Imagine, E: BatchEnv> Finetuner<C, I, E> {
         let model = trainer.model.for_prediction(&self.plain);
         let dev = self.learner.sac.device.clone();
         let t = Instant::now();
-        let drifted = match cfg.drift_horizon {
-            0 => None,
-            dh => drift(
+        let plain = self.plain.clone();
+        let mut predict = |s: Tensor<2>, a: Tensor<2>| -> Result<Tensor<2>, FtError> {
+            Ok(model.predict(s.to_device(&plain), a.to_device(&plain), true)?.mean.to_device(&dev))
+        };
+        let mut diag = Diagnostics::default();
+        if cfg.drift_horizon > 0 {
+            diag.drift = drift(
                 ctx,
-                &mut |s, a| {
-                    let plain = &self.plain;
-                    Ok(model.predict(s.to_device(plain), a.to_device(plain), true)?.mean.to_device(&dev))
-                },
+                &mut predict,
                 &self.learner,
                 &mut self.imagine,
                 &self.env_buffer,
                 cfg.steps_per_epoch,
                 cfg.rollout_starts,
-                dh,
-            )?,
-        };
+                cfg.drift_horizon,
+            )?;
+        }
+        let probes = self.collector.take_probes();
+        diag.action_response =
+            action_response(ctx, &mut predict, &mut self.imagine, &probes, cfg.rollout_starts, &dev)?;
         secs.drift = t.elapsed().as_secs_f64();
         let mut total = RolloutStats::default();
-        let mut judged: [std::collections::BTreeMap<String, f64>; 2] = Default::default();
         let (mut reward_sum, mut done_sum, mut noise_sum) = (0.0, 0.0, 0.0);
         for block in 0..cfg.hupts(e) {
             let t = Instant::now();
@@ -367,10 +384,8 @@ impl<C: Collector, I: Imagine, E: BatchEnv> Finetuner<C, I, E> {
                     true,
                 )?;
                 let pred = pred.mean.to_device(&dev);
-                judged = [
-                    judge_terms(ctx, &mut self.imagine, (s.clone(), a.clone(), next))?,
-                    judge_terms(ctx, &mut self.imagine, (s, a, pred))?,
-                ];
+                diag.real_terms = judge_terms(ctx, &mut self.imagine, (s.clone(), a.clone(), next))?;
+                diag.model_terms = judge_terms(ctx, &mut self.imagine, (s, a, pred))?;
             }
             let starts = self.env_buffer.starts(&idx, &dev);
             let (batch, st) = rollout(
@@ -417,7 +432,7 @@ impl<C: Collector, I: Imagine, E: BatchEnv> Finetuner<C, I, E> {
             total.terms.values_mut().for_each(|v| *v /= total.rows as f64);
         }
         total.obs_noise_std = noise_sum / cfg.hupts(e).max(1) as f64;
-        Ok((total, judged, drifted))
+        Ok((total, diag))
     }
 
     /// The deterministic evaluation on the evaluation envs (what each epoch ends with).
@@ -440,12 +455,13 @@ impl<C: Collector, I: Imagine, E: BatchEnv> Finetuner<C, I, E> {
         self.collect(ctx, self.config.steps_per_epoch)?;
         secs.collect = t.elapsed().as_secs_f64();
         crate::io::doing("finetuning: imagination rollouts and updates", step);
-        let (rollout, [real_terms, model_terms], drift) = if self.method.uses_model() {
-            self.imagine_and_update(ctx, &mut secs)?
-        } else {
-            // The SAC baseline's updates happened during collection.
-            Default::default()
-        };
+        let (rollout, Diagnostics { real_terms, model_terms, drift, action_response }) =
+            if self.method.uses_model() {
+                self.imagine_and_update(ctx, &mut secs)?
+            } else {
+                // The SAC baseline's updates happened during collection.
+                Default::default()
+            };
         crate::io::doing("finetuning: the evaluation", step);
         let t = Instant::now();
         let eval = self.evaluate(ctx)?;
@@ -468,6 +484,7 @@ impl<C: Collector, I: Imagine, E: BatchEnv> Finetuner<C, I, E> {
             real_terms,
             model_terms,
             drift,
+            action_response,
             collect_return,
             eval,
             alpha: self.learner.sac.alpha() as f64,

@@ -41,6 +41,12 @@ impl Shuffler {
         z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
         z ^ (z >> 31)
     }
+    /// A standard normal draw (Box–Muller, one of the pair).
+    pub fn normal(&mut self) -> f64 {
+        let u = |x: u64| ((x >> 11) as f64 + 0.5) / (1u64 << 53) as f64;
+        let (a, b) = (u(self.next_u64()), u(self.next_u64()));
+        (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
+    }
     /// Fisher–Yates.
     pub fn shuffle<T>(&mut self, x: &mut [T]) {
         for i in (1..x.len()).rev() {

@@ -198,6 +198,33 @@ fn the_lag_option_scores_the_link_terms_at_the_start_state() {
     }
 }
 
+/// The shipped walking policy in the sim-to-sim target at 1.0 m/s: its learner, a collector of
+/// one target env (seed 3) with probes every `probe_every` steps (0: none), and the target's
+/// imagination.
+fn walking_in_the_target(
+    ctx: &lift::gpu::GpuContext,
+    probe_every: usize,
+) -> (
+    lift::rl::Learner,
+    lift::ft::collect::EnvCollector<Box<dyn lift::envs::BatchEnv>>,
+    lift::ft::humanoid::HumanoidImagine,
+) {
+    use lift::ft::target::Target;
+    let target = Target::load("t1-sim-to-sim").unwrap().with_speed(Some(1.0)).unwrap();
+    let Target::Humanoid(t) = &target else { panic!("a humanoid target") };
+    let env = target.envs(ctx, 1, false).unwrap();
+    let policy = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("assets/policies/t1-lowdim-sim-finetune-cpu-walk-mirror-s0");
+    let (learner, _) =
+        lift::ft::run::start_learner(lift::ft::config::Method::Lift, &policy, env.dims(), &Device::flex())
+            .unwrap();
+    let collector = lift::ft::collect::EnvCollector::new(ctx, env, 3).unwrap().with_probes(probe_every);
+    let src = TaskConfig::preset(&t.base_task).unwrap();
+    let step =
+        RowStep::new(&src, &RobotModel::load(&src.robot).unwrap(), &VecEnv::default_sim(&src)).unwrap();
+    (learner, collector, lift::ft::humanoid::HumanoidImagine::new(t, std::sync::Arc::new(step)).unwrap())
+}
+
 /// `ft::drift` sets the world model's closed loop beside the target's recorded one. With a
 /// model that predicts exactly what the target did (a table of the recorded transitions), the
 /// policy's imagined observations (the judge's rows of the recorded states) give it back the
@@ -207,29 +234,16 @@ fn the_lag_option_scores_the_link_terms_at_the_start_state() {
 #[test]
 fn the_closed_loop_drift_is_zero_for_an_exact_model_and_sees_a_frozen_one() {
     use lift::ft::buffer::EnvBuffer;
-    use lift::ft::collect::{Collector, EnvCollector};
+    use lift::ft::collect::Collector;
     use lift::ft::drift::{DRIFT_HORIZONS, drift, spread, windows};
-    use lift::ft::humanoid::HumanoidImagine;
     use lift::ft::rollout::Imagine;
-    use lift::ft::target::Target;
     let Some(ctx) = crate::gpu!() else { return };
-    let target = Target::load("t1-sim-to-sim").unwrap().with_speed(Some(1.0)).unwrap();
-    let Target::Humanoid(t) = &target else { panic!("a humanoid target") };
     let dev = Device::flex();
-    let env = target.envs(ctx, 1, false).unwrap();
-    let policy = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("assets/policies/t1-lowdim-sim-finetune-cpu-walk-mirror-s0");
-    let (learner, _) =
-        lift::ft::run::start_learner(lift::ft::config::Method::Lift, &policy, env.dims(), &dev).unwrap();
-    let mut collector = EnvCollector::new(ctx, env, 3).unwrap();
+    let (learner, mut collector, mut imagine) = walking_in_the_target(ctx, 0);
     let mut buffer = EnvBuffer::new(collector.dims(), 1000);
     for r in collector.collect(ctx, &learner, 60, false).unwrap() {
         assert!(buffer.push(r));
     }
-    let src = TaskConfig::preset(&t.base_task).unwrap();
-    let step =
-        RowStep::new(&src, &RobotModel::load(&src.robot).unwrap(), &VecEnv::default_sim(&src)).unwrap();
-    let mut imagine = HumanoidImagine::new(t, std::sync::Arc::new(step)).unwrap();
     let rows: Vec<_> = buffer.rows().cloned().collect();
     let wm = buffer.dims.wm;
     let starts = spread(&windows(&buffer, 60, 20), 8);
@@ -297,4 +311,72 @@ fn the_closed_loop_drift_is_zero_for_an_exact_model_and_sees_a_frozen_one() {
             a.model_speed
         );
     }
+}
+
+/// Probing the target with sampled actions (`EnvCollector::with_probes`) leaves collection as it
+/// was: the env is put back exactly, so the rows are those of a collector without probes, and
+/// each probe's deterministic half is the row collected there. `ft::drift::action_response`
+/// then finds no error for a model that is a table of what the target did (both actions; the
+/// model follows the target's response to the sampling with slope 1) and a slope of 0 for one
+/// that ignores the action.
+#[test]
+fn probes_leave_collection_unchanged_and_measure_the_models_answer_to_sampled_actions() {
+    use lift::ft::collect::Collector;
+    use lift::ft::drift::action_response;
+    let Some(ctx) = crate::gpu!() else { return };
+    let dev = Device::flex();
+    let (learner, mut plain, _) = walking_in_the_target(ctx, 0);
+    let (_, mut probing, mut imagine) = walking_in_the_target(ctx, 3);
+    let want = plain.collect(ctx, &learner, 30, false).unwrap();
+    let got = probing.collect(ctx, &learner, 30, false).unwrap();
+    assert!(want == got, "probing changed the collected rows");
+    let probes = probing.take_probes();
+    assert_eq!(probes.len(), 10);
+    assert!(probing.take_probes().is_empty(), "taken once");
+    for (k, p) in probes.iter().enumerate() {
+        let r = &want[3 * k];
+        assert!(
+            p.wm == r.wm && p.action == r.action && p.next_wm == r.next_wm && p.reward == r.reward,
+            "probe {k}"
+        );
+        assert!(p.sampled_action != p.action, "probe {k}: the sample is the deterministic action");
+    }
+    let wm = probes[0].wm.len();
+    let host = |x: Tensor<2>| x.into_data().try_to_vec::<f32>().unwrap();
+    // A table of the target's answers, keyed by (state, action); `blind` answers every action
+    // as the deterministic one.
+    let table = |blind: bool| {
+        let probes = probes.clone();
+        let dev = dev.clone();
+        move |s: Tensor<2>, a: Tensor<2>| -> Result<Tensor<2>, lift::ft::FtError> {
+            let (s, a) = (host(s), host(a));
+            let na = a.len() / (s.len() / wm);
+            let out: Vec<f32> = s
+                .chunks(wm)
+                .zip(a.chunks(na))
+                .flat_map(|(x, u)| {
+                    let p = probes.iter().find(|p| p.wm == x).expect("a probed state");
+                    if !blind && p.sampled_action == u {
+                        p.sampled_next_wm.clone()
+                    } else {
+                        p.next_wm.clone()
+                    }
+                })
+                .collect();
+            Ok(Tensor::from_data(TensorData::new(out, [s.len() / wm, wm]), &dev))
+        }
+    };
+    let exact = action_response(ctx, &mut table(false), &mut imagine, &probes, 8, &dev).unwrap().unwrap();
+    assert_eq!(exact.probes, 10);
+    assert!(exact.speed_rmse < 1e-4 && exact.sampled_speed_rmse < 1e-4, "{exact:?}");
+    assert!(exact.speed_response_rms > 1e-3, "the sampling moved the target: {exact:?}");
+    assert!(
+        (exact.speed_response_slope - 1.0).abs() < 1e-3 && exact.speed_response_error_rms < 1e-4,
+        "{exact:?}"
+    );
+    assert!((exact.sampled_reward - exact.model_sampled_reward).abs() < 0.01, "{exact:?}");
+    let blind = action_response(ctx, &mut table(true), &mut imagine, &probes, 8, &dev).unwrap().unwrap();
+    assert!(blind.speed_rmse < 1e-4, "{blind:?}");
+    assert!(blind.speed_response_slope.abs() < 1e-9, "{blind:?}");
+    assert!((blind.speed_response_error_rms - blind.speed_response_rms).abs() < 1e-9, "{blind:?}");
 }
