@@ -172,6 +172,10 @@ pub struct ActionResponse {
     pub reward_response_rms: f64,
     pub reward_response_error_rms: f64,
     pub reward_response_slope: f64,
+    /// The same three of each unscaled reward term (`Imagine::term_names`), the target's terms
+    /// judged from its reached world-model rows by the same code as the model's.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub term_response: std::collections::BTreeMap<String, [f64; 3]>,
 }
 
 /// RMS of `x`.
@@ -208,8 +212,12 @@ pub fn action_response<I: Imagine>(
         .iter()
         .flat_map(|p| [(&p.wm[..], &p.action[..]), (&p.wm[..], &p.sampled_action[..])])
         .collect();
+    // The target's reached rows in the same order.
+    let reached: Vec<&[f32]> = probes.iter().flat_map(|p| [&p.next_wm[..], &p.sampled_next_wm[..]]).collect();
+    let names = task.term_names();
     let (mut speed, mut reward) = (Vec::new(), Vec::new());
-    for chunk in pairs.chunks(rows) {
+    let (mut model_terms, mut target_terms) = (Vec::new(), Vec::new());
+    for (c, chunk) in pairs.chunks(rows).enumerate() {
         let pad = |k: usize| chunk[k.min(chunk.len() - 1)];
         let s: Vec<f32> = (0..rows).flat_map(|k| pad(k).0.iter().copied()).collect();
         let a: Vec<f32> = (0..rows).flat_map(|k| pad(k).1.iter().copied()).collect();
@@ -221,6 +229,15 @@ pub fn action_response<I: Imagine>(
         let r = host(j.reward)?;
         speed.extend(v.into_iter().take(chunk.len()));
         reward.extend(r.into_iter().take(chunk.len()).map(f64::from));
+        let real = &reached[c * rows..c * rows + chunk.len()];
+        let n: Vec<f32> = (0..rows).flat_map(|k| real[k.min(real.len() - 1)].iter().copied()).collect();
+        let n = Tensor::<2>::from_data(burn::tensor::TensorData::new(n, [rows, wd]), dev);
+        let jt = task.judge(ctx, &s, &a, &n)?;
+        if let (Some(mt), Some(tt)) = (j.terms, jt.terms) {
+            let nt = names.len();
+            model_terms.extend(host(mt)?.into_iter().take(chunk.len() * nt).map(f64::from));
+            target_terms.extend(host(tt)?.into_iter().take(chunk.len() * nt).map(f64::from));
+        }
     }
     let target = |p: &Probe, sampled: bool| {
         let row = if sampled { &p.sampled_next_privileged } else { &p.next_privileged };
@@ -237,6 +254,17 @@ pub fn action_response<I: Imagine>(
     let diff = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x - y).collect::<Vec<f64>>();
     let (srms, serr, sslope) = response(&diff(&mss, &ms), &diff(&tss, &ts));
     let (rrms, rerr, rslope) = response(&diff(&msr, &mr), &diff(&tsr, &tr));
+    let nt = names.len();
+    let mut term_response = std::collections::BTreeMap::new();
+    if nt > 0 && model_terms.len() == 2 * n * nt {
+        for (t, name) in names.iter().enumerate() {
+            // Sampled minus deterministic, per probe.
+            let delta =
+                |x: &[f64]| (0..n).map(|i| x[(2 * i + 1) * nt + t] - x[2 * i * nt + t]).collect::<Vec<f64>>();
+            let (r, e, k) = response(&delta(&model_terms), &delta(&target_terms));
+            term_response.insert(name.to_string(), [r, e, k]);
+        }
+    }
     Ok(Some(ActionResponse {
         probes: n,
         speed_rmse: rms(&diff(&ms, &ts)),
@@ -253,6 +281,7 @@ pub fn action_response<I: Imagine>(
         reward_response_rms: rrms,
         reward_response_error_rms: rerr,
         reward_response_slope: rslope,
+        term_response,
     }))
 }
 

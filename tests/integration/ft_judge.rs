@@ -375,8 +375,12 @@ fn probes_leave_collection_unchanged_and_measure_the_models_answer_to_sampled_ac
         "{exact:?}"
     );
     assert!((exact.sampled_reward - exact.model_sampled_reward).abs() < 0.01, "{exact:?}");
+    let vx = exact.term_response["tracking_lin_vel_x"];
+    assert!(vx[0] > 0.0 && vx[1] < 1e-3 && (vx[2] - 1.0).abs() < 1e-2, "{vx:?}");
     let blind = action_response(ctx, &mut table(true), &mut imagine, &probes, 8, &dev).unwrap().unwrap();
     assert!(blind.speed_rmse < 1e-4, "{blind:?}");
     assert!(blind.speed_response_slope.abs() < 1e-9, "{blind:?}");
     assert!((blind.speed_response_error_rms - blind.speed_response_rms).abs() < 1e-9, "{blind:?}");
+    // A term of the reached state alone does not move (action_rate, of the action, does).
+    assert!(blind.term_response["tracking_lin_vel_x"][2].abs() < 1e-9, "{blind:?}");
 }

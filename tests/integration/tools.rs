@@ -492,21 +492,24 @@ fn walks(out: &str, speeds: std::ops::RangeInclusive<f64>) {
     assert!(length >= 850.0 && speeds.contains(&speed), "length {length}, forward speed {speed} m/s: {r}");
 }
 
-/// The finetuned policy shipped in `assets/policies/` (the walking policy after 2 × 10⁴ target
-/// steps of SAC finetuning in `t1-sim-to-sim` at 1.0 m/s, docs/PERF.md "Finetuning at 1.0 and
-/// 1.5 m/s") is a finetuning run directory the tools read as a policy: it walks in its target
-/// (its 256 evaluation episodes, seed 7: 989.1 steps at 0.950 m/s; the first 32 of them: 972.6
-/// steps at 0.945 m/s here; a fallen policy lasts a few hundred steps, so the check asks for
-/// ≥ 850 steps at 0.8–1.1 m/s), and `lift collect` logs its transitions there with the target's
-/// task as the log's settings.
+/// The finetuned policies shipped in `assets/policies/` (the walking policy after 2 × 10⁴ target
+/// steps of finetuning in `t1-sim-to-sim` at 1.0 m/s: by SAC, docs/PERF.md "Finetuning at 1.0
+/// and 1.5 m/s", and by LIFT, "The world model's closed-loop drift and the update mix") are
+/// finetuning run directories the tools read as policies: each walks in its target (256
+/// evaluation episodes, seed 7: 989.1 steps at 0.950 m/s and 992.5 at 0.954; the first 32 of
+/// them: 972.6 steps at 0.945 m/s and 1,000 at 0.953 here; a fallen policy lasts a few hundred
+/// steps, so the check asks for ≥ 850 steps at 0.8–1.1 m/s), and `lift collect` logs the SAC
+/// one's transitions there with the target's task as the log's settings.
 #[test]
 fn the_shipped_finetuned_policy_walks_in_its_target_and_logs_like_a_pretraining_run() {
     crate::support::ctx().expect("adapter");
-    let shipped =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/policies/t1-sim-to-sim-1.0-finetuned-sac-s0");
+    let policies = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/policies");
+    let shipped = policies.join("t1-sim-to-sim-1.0-finetuned-sac-s0");
     let target = ["--target", "t1-sim-to-sim", "--speed", "1.0", "--backend", "flex", "--run"];
-    let out = run_ok(lift().args(["eval", "--envs", "32", "--seed", "7"]).args(target).arg(&shipped));
-    walks(&out, 0.8..=1.1);
+    for dir in [shipped.clone(), policies.join("t1-sim-to-sim-1.0-finetuned-lift-s1")] {
+        let out = run_ok(lift().args(["eval", "--envs", "32", "--seed", "7"]).args(target).arg(&dir));
+        walks(&out, 0.8..=1.1);
+    }
     let dir = scratch("shipped-ft");
     let log = dir.join("log");
     let o = run_ok(
