@@ -249,6 +249,7 @@ mod tests {
         for (name, text) in [
             ("finetune-t1-cpu", include_str!("../../docs/configs/finetune-t1-cpu.toml")),
             ("finetune-t1-cpu-real50", include_str!("../../docs/configs/finetune-t1-cpu-real50.toml")),
+            ("finetune-t1-cpu-real50-h1", include_str!("../../docs/configs/finetune-t1-cpu-real50-h1.toml")),
             (
                 "finetune-t1-released-epoch",
                 include_str!("../../docs/configs/finetune-t1-released-epoch.toml"),
