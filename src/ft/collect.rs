@@ -42,15 +42,31 @@ pub trait Collector {
 /// buffer.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Probe {
+    /// The world-model state both actions start from.
     pub wm: Vec<f32>,
+    pub deterministic: Outcome,
+    pub sampled: Outcome,
+}
+
+/// One action from a probed state and what the target did with it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Outcome {
     pub action: Vec<f32>,
     pub next_wm: Vec<f32>,
     pub next_privileged: Vec<f32>,
     pub reward: f32,
-    pub sampled_action: Vec<f32>,
-    pub sampled_next_wm: Vec<f32>,
-    pub sampled_next_privileged: Vec<f32>,
-    pub sampled_reward: f32,
+}
+
+impl Outcome {
+    /// `action` and env 0's reached rows of the step it made.
+    fn of(action: Vec<f32>, r: &crate::envs::StepRows) -> Self {
+        Self {
+            action,
+            next_wm: r.next_wm_state.clone(),
+            next_privileged: r.next_privileged.clone(),
+            reward: r.reward[0],
+        }
+    }
 }
 
 /// A boxed collector is a collector (the bridge or an env, chosen at run time).
@@ -134,24 +150,14 @@ impl<E: BatchEnv> EnvCollector<E> {
 
     /// Step the env from its current state with a sample of `learner`'s actor and put it back:
     /// the sampled half of a `Probe` (None without the host actor).
-    fn probe_sampled(&mut self, ctx: &GpuContext, learner: &Learner) -> Result<Option<Probe>, FtError> {
+    fn probe_sampled(&mut self, ctx: &GpuContext, learner: &Learner) -> Result<Option<Outcome>, FtError> {
         let na = self.env.dims().action;
         let eps: Vec<f32> = (0..na).map(|_| self.probe_rng.normal() as f32).collect();
         let Some(sampled) = learner.act_rows(&self.obs, Some(&eps)) else { return Ok(None) };
         let snap = self.env.snapshot(ctx)?;
         let r = self.env.step_rows(ctx, &sampled)?;
         self.env.restore(ctx, &snap)?;
-        Ok(Some(Probe {
-            wm: self.wm.clone(),
-            action: Vec::new(),
-            next_wm: Vec::new(),
-            next_privileged: Vec::new(),
-            reward: 0.0,
-            sampled_action: sampled,
-            sampled_next_wm: r.next_wm_state,
-            sampled_next_privileged: r.next_privileged,
-            sampled_reward: r.reward[0],
-        }))
+        Ok(Some(Outcome::of(sampled, &r)))
     }
 }
 
@@ -178,14 +184,9 @@ impl<E: BatchEnv> Collector for EnvCollector<E> {
             self.steps += 1;
             let action = learner.act(self.obs.clone(), o, stochastic);
             let r = self.env.step_rows(ctx, &action)?;
-            if let Some(p) = probe {
-                self.probes.push(Probe {
-                    action: action.clone(),
-                    next_wm: r.next_wm_state.clone(),
-                    next_privileged: r.next_privileged.clone(),
-                    reward: r.reward[0],
-                    ..p
-                });
+            if let Some(sampled) = probe {
+                let deterministic = Outcome::of(action.clone(), &r);
+                self.probes.push(Probe { wm: self.wm.clone(), deterministic, sampled });
             }
             let (terminated, truncated) = (r.terminated[0] != 0.0, r.truncated[0] != 0.0);
             self.episode_return += r.reward[0] as f64;

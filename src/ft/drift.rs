@@ -13,7 +13,7 @@ use crate::rl::Learner;
 
 use super::FtError;
 use super::buffer::EnvBuffer;
-use super::collect::Probe;
+use super::collect::{Outcome, Probe};
 use super::rollout::Imagine;
 
 /// The steps whose comparison an epoch reports.
@@ -203,54 +203,47 @@ pub fn action_response<I: Imagine>(
     dev: &burn::tensor::Device,
 ) -> Result<Option<ActionResponse>, FtError> {
     let Some(first) = probes.first() else { return Ok(None) };
-    if task.forward_speed(&first.next_privileged).is_none() || rows == 0 {
+    if task.forward_speed(&first.deterministic.next_privileged).is_none() || rows == 0 {
         return Ok(None);
     }
-    let (wd, na) = (first.wm.len(), first.action.len());
-    // Rows 2k and 2k + 1: probe k with its deterministic and its sampled action.
-    let pairs: Vec<(&[f32], &[f32])> = probes
-        .iter()
-        .flat_map(|p| [(&p.wm[..], &p.action[..]), (&p.wm[..], &p.sampled_action[..])])
-        .collect();
-    // The target's reached rows in the same order.
-    let reached: Vec<&[f32]> = probes.iter().flat_map(|p| [&p.next_wm[..], &p.sampled_next_wm[..]]).collect();
+    let (wd, na) = (first.wm.len(), first.deterministic.action.len());
+    // Rows 2k and 2k + 1: probe k with its deterministic and its sampled outcome.
+    let cases: Vec<(&[f32], &Outcome)> =
+        probes.iter().flat_map(|p| [(&p.wm[..], &p.deterministic), (&p.wm[..], &p.sampled)]).collect();
     let names = task.term_names();
     let (mut speed, mut reward) = (Vec::new(), Vec::new());
     let (mut model_terms, mut target_terms) = (Vec::new(), Vec::new());
-    for (c, chunk) in pairs.chunks(rows).enumerate() {
-        let pad = |k: usize| chunk[k.min(chunk.len() - 1)];
-        let s: Vec<f32> = (0..rows).flat_map(|k| pad(k).0.iter().copied()).collect();
-        let a: Vec<f32> = (0..rows).flat_map(|k| pad(k).1.iter().copied()).collect();
-        let s = Tensor::<2>::from_data(burn::tensor::TensorData::new(s, [rows, wd]), dev);
-        let a = Tensor::<2>::from_data(burn::tensor::TensorData::new(a, [rows, na]), dev);
+    for chunk in cases.chunks(rows) {
+        // `rows` rows of one field of the chunk's cases, the last repeated to fill the batch.
+        let batch = |field: &dyn Fn(&(&[f32], &Outcome)) -> Vec<f32>, width: usize| {
+            let v: Vec<f32> = (0..rows).flat_map(|k| field(&chunk[k.min(chunk.len() - 1)])).collect();
+            Tensor::<2>::from_data(burn::tensor::TensorData::new(v, [rows, width]), dev)
+        };
+        let s = batch(&|c| c.0.to_vec(), wd);
+        let a = batch(&|c| c.1.action.clone(), na);
+        let reached = batch(&|c| c.1.next_wm.clone(), wd);
         let next = predict(s.clone(), a.clone())?;
         let j = task.judge(ctx, &s, &a, &next)?;
         let v = task.forward_speed(&host(j.privileged)?).unwrap_or_default();
         let r = host(j.reward)?;
         speed.extend(v.into_iter().take(chunk.len()));
         reward.extend(r.into_iter().take(chunk.len()).map(f64::from));
-        let real = &reached[c * rows..c * rows + chunk.len()];
-        let n: Vec<f32> = (0..rows).flat_map(|k| real[k.min(real.len() - 1)].iter().copied()).collect();
-        let n = Tensor::<2>::from_data(burn::tensor::TensorData::new(n, [rows, wd]), dev);
-        let jt = task.judge(ctx, &s, &a, &n)?;
+        let jt = task.judge(ctx, &s, &a, &reached)?;
         if let (Some(mt), Some(tt)) = (j.terms, jt.terms) {
             let nt = names.len();
             model_terms.extend(host(mt)?.into_iter().take(chunk.len() * nt).map(f64::from));
             target_terms.extend(host(tt)?.into_iter().take(chunk.len() * nt).map(f64::from));
         }
     }
-    let target = |p: &Probe, sampled: bool| {
-        let row = if sampled { &p.sampled_next_privileged } else { &p.next_privileged };
-        task.forward_speed(row).unwrap_or_default()[0]
-    };
+    let target = |o: &Outcome| task.forward_speed(&o.next_privileged).unwrap_or_default()[0];
     let n = probes.len();
     let col = |x: &[f64], k: usize| (0..n).map(|i| x[2 * i + k]).collect::<Vec<f64>>();
     let (ms, mss) = (col(&speed, 0), col(&speed, 1));
     let (mr, msr) = (col(&reward, 0), col(&reward, 1));
-    let ts: Vec<f64> = probes.iter().map(|p| target(p, false)).collect();
-    let tss: Vec<f64> = probes.iter().map(|p| target(p, true)).collect();
-    let tr: Vec<f64> = probes.iter().map(|p| p.reward as f64).collect();
-    let tsr: Vec<f64> = probes.iter().map(|p| p.sampled_reward as f64).collect();
+    let ts: Vec<f64> = probes.iter().map(|p| target(&p.deterministic)).collect();
+    let tss: Vec<f64> = probes.iter().map(|p| target(&p.sampled)).collect();
+    let tr: Vec<f64> = probes.iter().map(|p| p.deterministic.reward as f64).collect();
+    let tsr: Vec<f64> = probes.iter().map(|p| p.sampled.reward as f64).collect();
     let diff = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x - y).collect::<Vec<f64>>();
     let (srms, serr, sslope) = response(&diff(&mss, &ms), &diff(&tss, &ts));
     let (rrms, rerr, rslope) = response(&diff(&msr, &mr), &diff(&tsr, &tr));

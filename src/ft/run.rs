@@ -43,7 +43,7 @@ pub struct PhaseSeconds {
     pub rollout: f64,
     pub update: f64,
     pub eval: f64,
-    /// The closed-loop drift measurement (`ft::drift`).
+    /// The closed-loop drift and the sampled-action probes' comparison (`ft::drift`).
     #[serde(default)]
     pub drift: f64,
 }

@@ -334,12 +334,12 @@ fn probes_leave_collection_unchanged_and_measure_the_models_answer_to_sampled_ac
     assert_eq!(probes.len(), 10);
     assert!(probing.take_probes().is_empty(), "taken once");
     for (k, p) in probes.iter().enumerate() {
-        let r = &want[3 * k];
+        let (r, d) = (&want[3 * k], &p.deterministic);
         assert!(
-            p.wm == r.wm && p.action == r.action && p.next_wm == r.next_wm && p.reward == r.reward,
+            p.wm == r.wm && d.action == r.action && d.next_wm == r.next_wm && d.reward == r.reward,
             "probe {k}"
         );
-        assert!(p.sampled_action != p.action, "probe {k}: the sample is the deterministic action");
+        assert!(p.sampled.action != d.action, "probe {k}: the sample is the deterministic action");
     }
     let wm = probes[0].wm.len();
     let host = |x: Tensor<2>| x.into_data().try_to_vec::<f32>().unwrap();
@@ -356,10 +356,10 @@ fn probes_leave_collection_unchanged_and_measure_the_models_answer_to_sampled_ac
                 .zip(a.chunks(na))
                 .flat_map(|(x, u)| {
                     let p = probes.iter().find(|p| p.wm == x).expect("a probed state");
-                    if !blind && p.sampled_action == u {
-                        p.sampled_next_wm.clone()
+                    if !blind && p.sampled.action == u {
+                        p.sampled.next_wm.clone()
                     } else {
-                        p.next_wm.clone()
+                        p.deterministic.next_wm.clone()
                     }
                 })
                 .collect();
