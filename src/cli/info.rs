@@ -25,6 +25,11 @@ struct Info {
     features: Vec<String>,
     train_backend: TrainBackend,
     train_backend_shares_device: bool,
+    /// burn's kernel fusion on the wgpu backend in this process (`--fusion`).
+    fusion: lift::gpu::tuning::Fusion,
+    /// Where autotune keeps its results between runs; null where this build keeps them in
+    /// memory (built without the `tune-cache` feature).
+    autotune_cache: Option<std::path::PathBuf>,
 }
 
 pub fn run(adapter: &str, json: bool) -> Result<()> {
@@ -59,6 +64,8 @@ pub fn run(adapter: &str, json: bool) -> Result<()> {
         features,
         train_backend: train,
         train_backend_shares_device: train.shares_sim_device(),
+        fusion: lift::gpu::tuning::fusion(),
+        autotune_cache: lift::gpu::tuning::cache_root(),
     };
     if json {
         println!("{}", serde_json::to_string_pretty(&info)?);
@@ -92,6 +99,14 @@ pub fn run(adapter: &str, json: bool) -> Result<()> {
         } else {
             " (CPU; sim data is copied once per batch)"
         }
+    );
+    let cache = match &info.autotune_cache {
+        Some(dir) => format!("kept in {}", dir.display()),
+        None => "kept in memory (a build without the tune-cache feature)".into(),
+    };
+    println!(
+        "burn wgpu: fusion {}, autotune {cache}",
+        if info.fusion == lift::gpu::tuning::Fusion::On { "on" } else { "off" }
     );
     Ok(())
 }

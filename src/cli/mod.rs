@@ -59,8 +59,36 @@ pub struct Cli {
     /// Adapter: auto (GPU if any, else the CPU software adapter), gpu, or cpu.
     #[arg(long, global = true, env = "LIFT_ADAPTER", default_value = "auto")]
     pub adapter: String,
+    /// burn's kernel fusion on the wgpu backend: on, or off (every tensor operation its own
+    /// launch, for comparison).
+    #[arg(long, global = true, env = "LIFT_FUSION", default_value = "on")]
+    pub fusion: String,
+    /// How hard autotune searches for the wgpu backend's matrix-product and reduction kernels:
+    /// minimal, balanced, extensive or full (default: a cubecl.toml's, else balanced).
+    #[arg(long, global = true, env = "LIFT_AUTOTUNE_LEVEL")]
+    pub autotune_level: Option<String>,
+    /// Directory autotune keeps its results in between runs (a build with the `tune-cache`
+    /// feature; default: the Cargo project's target/environment, else ~/.cache/cubecl).
+    #[arg(long, global = true, env = "LIFT_TUNE_CACHE")]
+    pub tune_cache: Option<std::path::PathBuf>,
     #[command(subcommand)]
     pub command: Command,
+}
+
+/// The fusion and autotune flags, applied before anything touches a device.
+fn configure_tuning(cli: &Cli) -> Result<()> {
+    use lift::gpu::tuning::{TuneSettings, configure};
+    let settings = TuneSettings {
+        fusion: cli.fusion.parse().context("--fusion (or LIFT_FUSION)")?,
+        level: cli
+            .autotune_level
+            .as_deref()
+            .map(str::parse)
+            .transpose()
+            .context("--autotune-level (or LIFT_AUTOTUNE_LEVEL)")?,
+        cache_dir: cli.tune_cache.clone(),
+    };
+    configure(&settings).context("--fusion, --autotune-level, --tune-cache")
 }
 
 #[derive(Subcommand, Debug)]
@@ -196,6 +224,7 @@ fn parse() -> Cli {
 
 pub fn run() -> Result<()> {
     let cli = parse();
+    configure_tuning(&cli)?;
     match cli.command {
         Command::Info { json } => info::run(&cli.adapter, json),
         Command::Bench(cmd) => bench::run(&cli.adapter, cmd),

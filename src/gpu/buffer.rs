@@ -43,6 +43,7 @@ impl<T: Pod> GpuBuffer<T> {
     /// A buffer initialised with `data` (its length is fixed to `data.len()`).
     pub fn from_slice(ctx: &GpuContext, label: &str, data: &[T]) -> Result<Self, GpuError> {
         Self::checked_size(ctx, label, data.len())?;
+        super::transfers::note_upload();
         let buffer = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some(label),
             contents: bytemuck::cast_slice(data),
@@ -111,6 +112,7 @@ impl<T: Pod> GpuBuffer<T> {
                 what: "write size is not a multiple of 4 bytes".into(),
             });
         }
+        super::transfers::note_upload();
         ctx.queue.write_buffer(&self.buffer, (offset * size_of::<T>()) as u64, bytes);
         Ok(())
     }
@@ -153,6 +155,7 @@ pub(crate) fn read_buffer<T: Pod>(
     label: &str,
 ) -> Result<Vec<T>, GpuError> {
     ctx.check_lost()?;
+    super::transfers::note_readback();
     let staging = ctx.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("lift readback staging"),
         size,

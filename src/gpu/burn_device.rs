@@ -130,28 +130,40 @@ pub fn with_tensor_buffer<const D: usize, R>(
 
 /// `with_tensor_buffer` of several tensors at once: `f` gets each one's buffer range, in order,
 /// after one flush of burn's queue.
+///
+/// burn's wgpu tensors are fused ones (`burn::backend::Cube` is `Fusion<CubeBackend>`): their
+/// operations are queued on burn's fusion server and compiled into combined kernels later. Each
+/// tensor is first resolved to the cubecl tensor that holds its buffer, which runs what the
+/// fusion queue holds for this thread's stream (nothing is copied: the resolved tensor is the
+/// queue's own handle). Resolving a clone leaves the tensor usable, so what `f` writes is what
+/// burn's later operations on it read.
 pub fn with_tensor_buffers<const D: usize, R>(
     tensors: &[&Tensor<D>],
     f: impl FnOnce(&[wgpu::BufferBinding<'_>]) -> R,
 ) -> Result<R, GpuError> {
     use burn::backend::Cube;
+    use burn::backend::wgpu::CubeBackend;
     let cubes = tensors
         .iter()
         .map(|t| {
-            (*t).clone()
+            let fused = (*t)
+                .clone()
                 .without_autodiff()
                 .try_into_primitive::<Cube>()
-                .map_err(|_| GpuError::Burn("tensor is not on a cubecl (wgpu) device".into()))
+                .map_err(|_| GpuError::Burn("tensor is not on a cubecl (wgpu) device".into()))?;
+            let client = fused.client.clone();
+            Ok(client.resolve_tensor_float::<CubeBackend>(fused))
         })
-        .collect::<Result<Vec<_>, _>>()?;
+        .collect::<Result<Vec<_>, GpuError>>()?;
     let refs: Vec<_> = cubes.iter().collect();
     with_cube_buffers(&refs, f)
 }
 
-/// `with_tensor_buffer` for burn's wgpu tensor primitives (as a backend extension receives
-/// them): `f` gets each tensor's buffer range, in order, after one flush of burn's queue.
+/// `with_tensor_buffer` for cubecl tensor primitives (burn's `CubeBackend`, as the world model's
+/// backend operation receives them on the fusion server): `f` gets each tensor's buffer range,
+/// in order, after one flush of cubecl's queue for the current stream.
 pub fn with_cube_buffers<R>(
-    tensors: &[&burn::backend::tensor::FloatTensor<burn::backend::Cube>],
+    tensors: &[&burn::backend::wgpu::CubeTensor],
     f: impl FnOnce(&[wgpu::BufferBinding<'_>]) -> R,
 ) -> Result<R, GpuError> {
     use burn::cubecl::wgpu::{AutoCompiler, WgpuServer};

@@ -79,6 +79,8 @@ pub enum GpuError {
     Shader { file: String, what: String },
     #[error("burn device: {0}")]
     Burn(String),
+    #[error("{what}: {why}")]
+    Tuning { what: &'static str, why: String },
     #[error("the GPU device failed: {0}")]
     DeviceLost(String),
 }

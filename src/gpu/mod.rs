@@ -10,6 +10,8 @@ mod kernel;
 pub mod layout;
 pub mod memory;
 pub mod shader;
+pub mod transfers;
+pub mod tuning;
 
 pub(crate) use buffer::read_buffer;
 pub use buffer::{GpuBuffer, uniform_buffer};

@@ -62,7 +62,7 @@ pub fn time_sac_updates(
     dims: crate::envs::Dims,
     warmup: usize,
     updates: usize,
-) -> (f64, crate::gpu::dispatches::Dispatches) {
+) -> SacTiming {
     use crate::rl::replay::Batch;
     use crate::rl::sac::Sac;
     let crate::envs::Dims { obs: o, privileged: p, action: a } = dims;
@@ -82,10 +82,12 @@ pub fn time_sac_updates(
         terminated: uniform(1, 0.0, 1.0).greater_elem(0.98).float(),
     };
     let fixed = batch();
+    let w0 = std::time::Instant::now();
     for _ in 0..warmup {
         sac.update(fixed.clone());
     }
     let _ = device.sync();
+    let warmup_seconds = w0.elapsed().as_secs_f64();
     let t0 = std::time::Instant::now();
     let ((), dispatches) = crate::gpu::dispatches::counted(|| {
         for _ in 0..updates {
@@ -93,7 +95,17 @@ pub fn time_sac_updates(
         }
         let _ = device.sync();
     });
-    (t0.elapsed().as_secs_f64() / updates as f64, dispatches)
+    SacTiming { seconds_per_update: t0.elapsed().as_secs_f64() / updates as f64, warmup_seconds, dispatches }
+}
+
+/// What `time_sac_updates` measured.
+#[derive(Clone, Copy, Debug)]
+pub struct SacTiming {
+    pub seconds_per_update: f64,
+    /// The warm-up updates together (on burn's wgpu backend: autotune's search and the fused
+    /// kernels' compilation happen here).
+    pub warmup_seconds: f64,
+    pub dispatches: crate::gpu::dispatches::Dispatches,
 }
 
 /// Seconds of the matrix products alone of one fused SAC update (`rl::fused::update_flops`
@@ -256,6 +268,10 @@ pub struct SacBenchReport {
     pub dispatches_per_update: f64,
     /// The same, summed over the timed updates.
     pub dispatches: crate::gpu::dispatches::Dispatches,
+    /// Whether burn's fusers ran (`gpu::tuning`; the wgpu backend only).
+    pub fusion: crate::gpu::tuning::Fusion,
+    /// Seconds of the warm-up updates together.
+    pub warmup_seconds: f64,
 }
 
 fn dims_object<S: serde::Serializer>(d: &crate::envs::Dims, s: S) -> Result<S::Ok, S::Error> {
@@ -312,7 +328,8 @@ pub fn sac_bench(
     train.sac.fused = !b.plain;
     train.sac.critic_layer_norm |= b.critic_layer_norm;
     let fused = !b.plain && backend == crate::gpu::TrainBackend::Flex;
-    let (secs, dispatches) = time_sac_updates(&device, &train.sac, dims, b.warmup, b.updates);
+    let timing = time_sac_updates(&device, &train.sac, dims, b.warmup, b.updates);
+    let (secs, dispatches) = (timing.seconds_per_update, timing.dispatches);
     let delay = train.sac.policy_delay;
     let flops = crate::rl::fused::update_flops(dims, &actor, &critic, batch, delay);
     let products =
@@ -339,6 +356,8 @@ pub fn sac_bench(
         products_alone_gflops_per_second: products.map(|s| flops / s / 1e9),
         dispatches_per_update: dispatches.total() as f64 / b.updates as f64,
         dispatches,
+        fusion: crate::gpu::tuning::fusion(),
+        warmup_seconds: timing.warmup_seconds,
     })
 }
 

@@ -36,6 +36,11 @@ pub struct WmBench {
     /// physics operation's own kernels; 0 on the host path and the CPU backend).
     pub dispatches_per_step: f64,
     pub dispatches: crate::gpu::dispatches::Dispatches,
+    /// Whether burn's fusers ran (`gpu::tuning`; the wgpu backend only).
+    pub fusion: crate::gpu::tuning::Fusion,
+    /// Seconds of the warm-up steps together (autotune's search and the fused kernels'
+    /// compilation happen here on the wgpu backend).
+    pub warmup_s: f64,
 }
 
 fn uniform(rng: &mut Shuffler, lo: f64, hi: f64) -> f64 {
@@ -119,10 +124,12 @@ pub fn bench(
         trainer.step(&batch)?;
         Ok(t0.elapsed().as_secs_f64())
     };
+    let w0 = Instant::now();
     for i in 0..warmup {
         step(i, &mut trainer)?;
     }
     trainer.sync();
+    let warmup_s = w0.elapsed().as_secs_f64();
     let (timed, dispatches) = crate::gpu::dispatches::counted(|| -> Result<(), WmError> {
         for i in warmup..warmup + reps {
             times.push(step(i, &mut trainer)?);
@@ -157,6 +164,11 @@ pub fn bench(
         let state = take(Field::State, dims.state).require_grad();
         let action = take(Field::Action, dims.action);
         let force = Tensor::<2>::zeros([n, dims.force], &ad).require_grad();
+        // Once untimed: the first pass compiles (and on burn's wgpu backend autotunes) the
+        // reduction and the gradient's kernels at these shapes.
+        let next = crate::wm::physics_step(state.clone(), action.clone(), force.clone(), &spec)?;
+        let g = next.sum().backward();
+        let _ = state.grad(&g).map(|x| x.into_data());
         let t0 = Instant::now();
         let next = crate::wm::physics_step(state.clone(), action, force, &spec)?;
         let _ = next.clone().detach().into_data();
@@ -183,5 +195,7 @@ pub fn bench(
         op_backward_s,
         dispatches_per_step: dispatches.total() as f64 / reps.max(1) as f64,
         dispatches,
+        fusion: crate::gpu::tuning::fusion(),
+        warmup_s,
     })
 }

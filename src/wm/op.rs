@@ -18,14 +18,15 @@ use burn::backend::autodiff::grads::Gradients;
 use burn::backend::autodiff::ops::{Backward, Ops, OpsKind};
 use burn::backend::flex::FlexTensor;
 use burn::backend::tensor::FloatTensor;
-use burn::backend::{Autodiff, Cube, Flex, backend_extension};
+use burn::backend::wgpu::CubeBackend;
+use burn::backend::{Autodiff, AutodiffBackend, Flex, backend_extension};
 use burn::tensor::{DType, Tensor, TensorData};
 use rayon::prelude::*;
 
 use super::gpu::WmGpu;
 
-/// burn's wgpu (cubecl) tensor primitive.
-type CubeTensor = FloatTensor<Cube>;
+/// The cubecl tensor primitive (burn's wgpu backend under its fusion wrapper).
+type CubeTensor = FloatTensor<CubeBackend>;
 use super::{RowStep, WmError};
 use crate::sim::codegen::WmPass;
 
@@ -70,28 +71,30 @@ impl StepSpec {
     }
 }
 
-/// The world model's device operations.
-#[backend_extension(Cube, Flex, Autodiff)]
+/// The world model's device operations. On burn's wgpu backend (`Cube`, a fused backend) both
+/// are queued on the fusion server like any other operation, with their output shapes known at
+/// once, and run there on the resolved cubecl tensors when the queue reaches them.
+#[backend_extension(Cube, Flex, Autodiff, Fusion)]
 pub trait WmOps: burn::backend::Backend {
     /// The next normalized rows (`[batch, D]`) of `state` under `action` with `force`.
+    #[fusion(dtype = state, shape = state)]
     fn wm_physics_step(
         state: FloatTensor<Self>,
         action: FloatTensor<Self>,
         force: FloatTensor<Self>,
         spec: StepSpec,
     ) -> FloatTensor<Self>;
-}
 
-/// What a backend must provide for the step's backward pass.
-pub trait WmKernels: WmOps {
-    /// `(∂L/∂state, ∂L/∂action, ∂L/∂force)` given `grad` = ∂L/∂next.
+    /// `(∂L/∂state, ∂L/∂action, ∂L/∂force)` given `grad` = ∂L/∂next: the backward pass of
+    /// `wm_physics_step` (not itself differentiable).
+    #[fusion(meta = |state, action, force, _grad, _spec| (state.clone(), action.clone(), force.clone()))]
     fn wm_physics_step_vjp(
         state: FloatTensor<Self>,
         action: FloatTensor<Self>,
         force: FloatTensor<Self>,
         grad: FloatTensor<Self>,
-        spec: &StepSpec,
-    ) -> [FloatTensor<Self>; 3];
+        spec: StepSpec,
+    ) -> (FloatTensor<Self>, FloatTensor<Self>, FloatTensor<Self>);
 }
 
 /// The f32 rows of a flex tensor (contiguous copy when it is a view).
@@ -202,16 +205,14 @@ impl WmOps for Flex {
         let b = check_widths(step, (sb, sd), (ab, ad), (fb, fd));
         flex_rows(step_rows(step, &s, &a, &f, b), b, sd)
     }
-}
 
-impl WmKernels for Flex {
     fn wm_physics_step_vjp(
         state: FlexTensor,
         action: FlexTensor,
         force: FlexTensor,
         grad: FlexTensor,
-        spec: &StepSpec,
-    ) -> [FlexTensor; 3] {
+        spec: StepSpec,
+    ) -> (FlexTensor, FlexTensor, FlexTensor) {
         let step = &spec.0;
         let (s, sb, sd) = host_rows(&state, "state");
         let (a, ab, ad) = host_rows(&action, "action");
@@ -219,7 +220,7 @@ impl WmKernels for Flex {
         let (g, _, _) = host_rows(&grad, "gradient");
         let b = check_widths(step, (sb, sd), (ab, ad), (fb, fd));
         let [gs, ga, gf] = vjp_rows(step, &s, &a, &f, &g, b);
-        [flex_rows(gs, b, sd), flex_rows(ga, b, ad), flex_rows(gf, b, fd)]
+        (flex_rows(gs, b, sd), flex_rows(ga, b, ad), flex_rows(gf, b, fd))
     }
 }
 
@@ -235,7 +236,7 @@ fn cube_dims(t: &CubeTensor) -> (usize, usize) {
 }
 
 fn cube_empty(like: &CubeTensor, rows: usize, cols: usize) -> CubeTensor {
-    <Cube as burn::backend::ops::FloatTensorOps<Cube>>::float_empty(
+    <CubeBackend as burn::backend::ops::FloatTensorOps<CubeBackend>>::float_empty(
         burn::tensor::Shape::new([rows, cols]),
         &like.device,
         burn::tensor::FloatDType::F32,
@@ -248,7 +249,7 @@ fn gpu_of(spec: &StepSpec) -> &WmGpu {
         .expect("world-model step on the wgpu backend needs StepSpec::with_gpu (the compiled kernels)")
 }
 
-impl WmOps for Cube {
+impl WmOps for CubeBackend {
     fn wm_physics_step(
         state: CubeTensor,
         action: CubeTensor,
@@ -260,32 +261,30 @@ impl WmOps for Cube {
         with_cube_buffers(&[&state, &action, &force, &out], |buf| gpu_of(&spec).run(WmPass::Forward, b, buf));
         out
     }
-}
 
-impl WmKernels for Cube {
     fn wm_physics_step_vjp(
         state: CubeTensor,
         action: CubeTensor,
         force: CubeTensor,
         grad: CubeTensor,
-        spec: &StepSpec,
-    ) -> [CubeTensor; 3] {
+        spec: StepSpec,
+    ) -> (CubeTensor, CubeTensor, CubeTensor) {
         let b = check_widths(&spec.0, cube_dims(&state), cube_dims(&action), cube_dims(&force));
         let s = &spec.0;
         let gs = cube_empty(&state, b, s.state_dim());
         let ga = cube_empty(&state, b, s.action_dim());
         let gf = cube_empty(&state, b, s.force_dim());
         with_cube_buffers(&[&state, &action, &force, &grad, &gs, &ga, &gf], |buf| {
-            gpu_of(spec).run(WmPass::Backward, b, buf)
+            gpu_of(&spec).run(WmPass::Backward, b, buf)
         });
-        [gs, ga, gf]
+        (gs, ga, gf)
     }
 }
 
 #[derive(Debug)]
 struct PhysicsStepBackward;
 
-impl<B: WmKernels> Backward<B, 3> for PhysicsStepBackward {
+impl<B: WmOps> Backward<B, 3> for PhysicsStepBackward {
     type State = (NodeId, NodeId, NodeId, StepSpec);
 
     fn backward(self, ops: Ops<Self::State, 3>, grads: &mut Gradients, checkpointer: &mut Checkpointer) {
@@ -295,7 +294,7 @@ impl<B: WmKernels> Backward<B, 3> for PhysicsStepBackward {
         let state: FloatTensor<B> = checkpointer.retrieve_node_output(s_id);
         let action: FloatTensor<B> = checkpointer.retrieve_node_output(a_id);
         let force: FloatTensor<B> = checkpointer.retrieve_node_output(f_id);
-        let [gs, ga, gf] = B::wm_physics_step_vjp(state, action, force, grad, &spec);
+        let (gs, ga, gf) = B::wm_physics_step_vjp(state, action, force, grad, spec);
         for (node, g) in [(n_state, gs), (n_action, ga), (n_force, gf)] {
             if let Some(node) = node {
                 grads.register::<B>(node.id, g);
@@ -304,7 +303,7 @@ impl<B: WmKernels> Backward<B, 3> for PhysicsStepBackward {
     }
 }
 
-impl<B: WmKernels, C: CheckpointStrategy> WmOps for Autodiff<B, C> {
+impl<B: WmOps, C: CheckpointStrategy> WmOps for Autodiff<B, C> {
     fn wm_physics_step(
         state: FloatTensor<Self>,
         action: FloatTensor<Self>,
@@ -333,6 +332,20 @@ impl<B: WmKernels, C: CheckpointStrategy> WmOps for Autodiff<B, C> {
                 spec,
             )),
         }
+    }
+
+    fn wm_physics_step_vjp(
+        state: FloatTensor<Self>,
+        action: FloatTensor<Self>,
+        force: FloatTensor<Self>,
+        grad: FloatTensor<Self>,
+        spec: StepSpec,
+    ) -> (FloatTensor<Self>, FloatTensor<Self>, FloatTensor<Self>) {
+        let inner = <Self as AutodiffBackend>::inner;
+        let (gs, ga, gf) =
+            B::wm_physics_step_vjp(inner(state), inner(action), inner(force), inner(grad), spec);
+        let outer = <Self as AutodiffBackend>::from_inner;
+        (outer(gs), outer(ga), outer(gf))
     }
 }
 

@@ -47,6 +47,14 @@ fn numeric_flags_refuse_zero_negative_and_absurd_values_naming_the_flag() {
     }
 }
 
+/// The fusion and autotune flags refuse values they do not know, naming the flag and the values
+/// they take, before any device work.
+#[test]
+fn the_fusion_and_autotune_flags_name_what_they_take() {
+    refused(&["--fusion", "maybe", "info"], &["--fusion", "`maybe`", "on or off"]);
+    refused(&["info", "--autotune-level", "max"], &["--autotune-level", "`max`", "minimal, balanced"]);
+}
+
 #[test]
 fn an_impossible_replay_or_invalid_sac_setting_is_refused_before_the_run_exists() {
     if crate::gpu!().is_none() {

@@ -27,9 +27,7 @@ fn step_kernel() -> String {
 }
 
 fn wm_kernel(pass: WmPass) -> String {
-    let config = lift::envs::TaskConfig::preset("t1-lowdim-sim-finetune").unwrap();
-    let model = RobotModel::load(&config.robot).unwrap();
-    let step = lift::wm::RowStep::new(&config, &model, &lift::envs::VecEnv::default_sim(&config)).unwrap();
+    let step = crate::support::row_step(&lift::envs::TaskConfig::preset("t1-lowdim-sim-finetune").unwrap());
     lift::wm::gpu::WmGpu::source(&step, pass).unwrap_or_else(|e| panic!("{e}"))
 }
 

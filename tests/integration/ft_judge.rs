@@ -7,8 +7,6 @@
 use burn::tensor::{Device, Tensor, TensorData};
 use lift::envs::{TaskConfig, VecEnv};
 use lift::ft::judge::{Judge, JudgedRows, LINK_TERMS, STEP_OUTPUT_TERMS};
-use lift::robot::RobotModel;
-use lift::wm::RowStep;
 
 use crate::support::Rng;
 
@@ -63,10 +61,8 @@ fn max_abs(a: &[f32], b: &[f32]) -> f32 {
 }
 
 fn judge_for(ctx: &lift::gpu::GpuContext, config: &TaskConfig) -> Judge {
-    let model = RobotModel::load(&config.robot).unwrap();
-    let sim = VecEnv::default_sim(config);
-    let step = RowStep::new(config, &model, &sim).unwrap();
-    Judge::new(ctx, config.clone(), sim, &step, N).unwrap()
+    let step = crate::support::row_step(config);
+    Judge::new(ctx, config.clone(), VecEnv::default_sim(config), &step, N).unwrap()
 }
 
 fn check(got: &JudgedRows, want: &JudgedRows, what: &str) {
@@ -139,9 +135,8 @@ fn a_reward_that_needs_the_simulators_torques_is_refused() {
     let Some(ctx) = crate::gpu!() else { return };
     let mut config = TaskConfig::preset("t1-lowdim-sim-finetune").unwrap();
     config.scales.insert("torques".into(), -1e-5);
-    let model = RobotModel::load(&config.robot).unwrap();
+    let step = crate::support::row_step(&config);
     let sim = VecEnv::default_sim(&config);
-    let step = RowStep::new(&config, &model, &sim).unwrap();
     let err = Judge::new(ctx, config, sim, &step, 4).err().expect("refused").to_string();
     assert!(err.contains("torques") && err.contains("t1-lowdim-sim-finetune"), "{err}");
 }
@@ -220,8 +215,7 @@ fn walking_in_the_target(
             .unwrap();
     let collector = lift::ft::collect::EnvCollector::new(ctx, env, 3).unwrap().with_probes(probe_every);
     let src = TaskConfig::preset(&t.base_task).unwrap();
-    let step =
-        RowStep::new(&src, &RobotModel::load(&src.robot).unwrap(), &VecEnv::default_sim(&src)).unwrap();
+    let step = crate::support::row_step(&src);
     (learner, collector, lift::ft::humanoid::HumanoidImagine::new(t, std::sync::Arc::new(step)).unwrap())
 }
 

@@ -69,9 +69,7 @@ fn generated_wm(path: &str) -> String {
 
 /// The imagination loader's generated body, for t1-lowdim-sim-finetune.
 fn generated_judge() -> String {
-    let config = lift::envs::TaskConfig::preset("t1-lowdim-sim-finetune").unwrap();
-    let model = lift::robot::RobotModel::load(&config.robot).unwrap();
-    let step = lift::wm::RowStep::new(&config, &model, &lift::envs::VecEnv::default_sim(&config)).unwrap();
+    let step = crate::support::row_step(&lift::envs::TaskConfig::preset("t1-lowdim-sim-finetune").unwrap());
     lift::ft::judge::Judge::load_body(&step)
 }
 

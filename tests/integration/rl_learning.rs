@@ -39,10 +39,17 @@ fn pendulum_kernel_matches_gymnasium_dynamics_and_truncates_at_200_steps() {
     }
 }
 
+/// SAC on the pendulum, on the training backend `auto` picks (flex with the fused host
+/// operations on a CPU adapter), or on the one `LIFT_TEST_TRAIN_BACKEND` names (`wgpu`: burn's
+/// fused wgpu backend; too slow on lavapipe for CI, run by hand: docs/PERF.md).
 #[test]
 fn sac_solves_the_pendulum_swing_up() {
     let Some(ctx) = crate::gpu!() else { return };
-    let device = ctx.train_device(lift::gpu::TrainBackend::resolve(Default::default(), ctx)).unwrap();
+    let choice = match std::env::var("LIFT_TEST_TRAIN_BACKEND") {
+        Ok(v) => v.parse().expect("LIFT_TEST_TRAIN_BACKEND"),
+        Err(_) => Default::default(),
+    };
+    let device = ctx.train_device(lift::gpu::TrainBackend::resolve(choice, ctx)).unwrap();
     let report = learn_pendulum(ctx, &device, &PendulumRun::default()).unwrap();
     println!("{}", serde_json::to_string(&report).unwrap());
     assert!(report.eval_return >= -250.0, "mean evaluation return {} < −250", report.eval_return);

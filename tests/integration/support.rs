@@ -37,6 +37,12 @@ macro_rules! gpu {
     };
 }
 
+/// The world model's row step for `config`: its robot as loaded, its default simulator.
+pub fn row_step(config: &lift::envs::TaskConfig) -> lift::wm::RowStep {
+    let model = lift::robot::RobotModel::load(&config.robot).unwrap();
+    lift::wm::RowStep::new(config, &model, &lift::envs::VecEnv::default_sim(config)).unwrap()
+}
+
 pub fn fixture(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures").join(name)
 }

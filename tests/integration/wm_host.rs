@@ -8,7 +8,6 @@ use std::sync::Arc;
 
 use burn::tensor::Device;
 use lift::envs::TaskConfig;
-use lift::robot::RobotModel;
 use lift::wm::model::{ModelKind, Scaling, WmConfig, WmDims, WorldModel};
 use lift::wm::train::{Trainer, window_batch};
 use lift::wm::{RowStep, StepSpec};
@@ -17,10 +16,7 @@ const HORIZON: usize = 3;
 const BATCH: usize = 32;
 
 fn row_step() -> Arc<RowStep> {
-    let config = TaskConfig::preset("t1-lowdim-sim-finetune").unwrap();
-    let model = RobotModel::load(&config.robot).unwrap();
-    let sim = lift::envs::VecEnv::default_sim(&config);
-    Arc::new(RowStep::new(&config, &model, &sim).unwrap())
+    Arc::new(crate::support::row_step(&TaskConfig::preset("t1-lowdim-sim-finetune").unwrap()))
 }
 
 fn config(model: ModelKind) -> WmConfig {
