@@ -37,8 +37,8 @@ pub enum BenchCommand {
     },
     /// Seconds per AdamW update of a critic-sized MLP on each burn backend (backend choice).
     Train {
-        /// Comma-separated backends: wgpu, flex, ndarray.
-        #[arg(long, default_value = "flex,ndarray", value_delimiter = ',')]
+        /// Comma-separated backends: flex, wgpu.
+        #[arg(long, default_value = "flex", value_delimiter = ',')]
         backends: Vec<String>,
         #[arg(long, default_value_t = 1024, value_parser = super::envs)]
         batch: usize,
@@ -82,7 +82,7 @@ pub enum BenchCommand {
         /// Task whose observation, privileged and action sizes set the input and output layers.
         #[arg(long, default_value = "t1-lowdim-joystick")]
         task: String,
-        /// Backend: auto (wgpu on a GPU, flex on the CPU adapter), wgpu, flex, ndarray.
+        /// Backend: auto (wgpu on a GPU, flex on the CPU adapter), wgpu, flex.
         #[arg(long, default_value = "auto")]
         backend: String,
         #[arg(long, default_value_t = 20, value_parser = super::count)]

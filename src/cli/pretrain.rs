@@ -62,7 +62,7 @@ pub struct PretrainArgs {
     /// Checkpoint every this many batched env steps (and at the end) into --out/checkpoint.
     #[arg(long, default_value_t = 100, value_parser = super::count_or_zero)]
     checkpoint_every: usize,
-    /// Training backend: auto (wgpu on a GPU, flex on the CPU adapter), wgpu, flex, ndarray.
+    /// Training backend: auto (wgpu on a GPU, flex on the CPU adapter), wgpu, flex.
     #[arg(long, default_value = "auto")]
     backend: String,
     /// TOML overrides of the preset: [train] (and [train.sac]), [task], [sim], envs (docs/rl.md).

@@ -2,7 +2,7 @@
 //!
 //! burn 0.22's tensors carry their device, so training code is written once against
 //! `burn::tensor::Device` and runs on whichever backend the device names: burn's wgpu backend on
-//! the very device our kernels use (a hardware GPU), or a burn CPU backend (flex or ndarray)
+//! the very device our kernels use (a hardware GPU), or burn's CPU backend (flex)
 //! when the adapter is a software rasterizer (see `docs/adapters.md` for the measurements).
 
 use std::fmt;
@@ -23,7 +23,6 @@ pub enum TrainBackendChoice {
     Auto,
     Wgpu,
     Flex,
-    Ndarray,
 }
 
 impl FromStr for TrainBackendChoice {
@@ -33,9 +32,8 @@ impl FromStr for TrainBackendChoice {
             "auto" => Ok(Self::Auto),
             "wgpu" => Ok(Self::Wgpu),
             "flex" => Ok(Self::Flex),
-            "ndarray" => Ok(Self::Ndarray),
             other => Err(GpuError::Burn(format!(
-                "training backend: unknown value `{other}` (expected auto, wgpu, flex or ndarray)"
+                "training backend: unknown value `{other}` (expected auto, wgpu or flex)"
             ))),
         }
     }
@@ -49,8 +47,6 @@ pub enum TrainBackend {
     Wgpu,
     /// burn's pure-Rust CPU backend `flex`.
     Flex,
-    /// burn's `ndarray` CPU backend.
-    Ndarray,
 }
 
 impl fmt::Display for TrainBackend {
@@ -58,7 +54,6 @@ impl fmt::Display for TrainBackend {
         f.write_str(match self {
             Self::Wgpu => "wgpu",
             Self::Flex => "flex",
-            Self::Ndarray => "ndarray",
         })
     }
 }
@@ -70,7 +65,6 @@ impl TrainBackend {
             TrainBackendChoice::Auto if ctx.is_software() => TrainBackend::Flex,
             TrainBackendChoice::Auto | TrainBackendChoice::Wgpu => TrainBackend::Wgpu,
             TrainBackendChoice::Flex => TrainBackend::Flex,
-            TrainBackendChoice::Ndarray => TrainBackend::Ndarray,
         }
     }
 
@@ -109,9 +103,6 @@ impl GpuContext {
         Ok(match backend {
             TrainBackend::Wgpu => self.burn_device()?,
             TrainBackend::Flex => Device::flex(),
-            // Deprecated in burn 0.22 in favour of flex; kept for the measured comparison.
-            #[allow(deprecated)]
-            TrainBackend::Ndarray => Device::ndarray(),
         })
     }
 }

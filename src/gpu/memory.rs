@@ -1,7 +1,7 @@
 //! Memory estimates checked before training allocates (docs/reliability.md, "Input validation and
 //! resource limits"): the bytes a structure needs in all and in its largest single tensor, against
 //! the adapter's buffer limits (burn's wgpu backend puts each tensor in one storage buffer) or the
-//! host memory available (burn flex and ndarray), so an impossible setting is a one-line error
+//! host memory available (burn flex), so an impossible setting is a one-line error
 //! naming the setting and the number that fits instead of an allocation failure deep inside a run.
 
 use super::{GpuContext, TrainBackend};
@@ -56,7 +56,7 @@ pub fn check_fits(ctx: &GpuContext, backend: TrainBackend, need: &Need) -> Resul
                 ));
             }
         }
-        TrainBackend::Flex | TrainBackend::Ndarray => {
+        TrainBackend::Flex => {
             if let Some(avail) = host_available_bytes()
                 && need.total > avail
             {

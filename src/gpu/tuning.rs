@@ -9,7 +9,7 @@
 //!   through the same queue: the unfused comparison on the same build);
 //! - how hard autotune searches, and where its results are kept between runs.
 //!
-//! The CPU backends (flex, ndarray) are not affected by either.
+//! burn's CPU backend (flex) is not affected by either.
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};

@@ -1,6 +1,6 @@
 //! A training-step probe for choosing the burn backend: SAC's MLP at the paper's critic size
 //! trained with AdamW on random regression data, timed per update. Written once against
-//! `burn::tensor::Device`; the device decides the backend (wgpu, flex, ndarray).
+//! `burn::tensor::Device`; the device decides the backend (wgpu or flex).
 
 use burn::optim::{AdamWConfig, GradientsParams};
 use burn::tensor::{Device, Tensor, TensorData};

@@ -101,11 +101,6 @@ impl KnownModel {
                 Ok((device, spec.into()))
             }
             Self::Pendulum(p) => {
-                if backend == TrainBackend::Ndarray {
-                    return Err(WmError::Config(
-                        "the world model's physics step runs on flex or wgpu, not ndarray".into(),
-                    ));
-                }
                 let device = ctx.train_device(backend).map_err(|e| WmError::Config(e.to_string()))?;
                 Ok((device, (*p).into()))
             }

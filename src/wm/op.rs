@@ -48,8 +48,7 @@ impl StepSpec {
     }
 
     /// The one place the physics step is chosen for a training backend: the burn device and the
-    /// step on it (the device kernels compiled on `ctx` for wgpu, the host step for flex). The
-    /// operation has no ndarray implementation: an error naming the backend.
+    /// step on it (the device kernels compiled on `ctx` for wgpu, the host step for flex).
     pub fn for_backend(
         step: Arc<RowStep>,
         ctx: &crate::gpu::GpuContext,
@@ -64,9 +63,6 @@ impl StepSpec {
                     .map_err(|e| WmError::Config(format!("the wgpu training device: {e}")))?;
                 Ok((dev, Self::with_gpu(step, ctx)?))
             }
-            B::Ndarray => Err(WmError::Config(
-                "the world model's physics step runs on flex or wgpu, not ndarray".into(),
-            )),
         }
     }
 }
